@@ -9,8 +9,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from gaitplan.optimize import optimize
-from gaitplan.robots import RobotDescription
+from gaitplan.robot.descriptions import RobotDescription
+from gaitplan.search.optimizer import optimize
 
 
 def main(argv=None) -> int:

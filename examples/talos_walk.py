@@ -13,8 +13,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from gaitplan.optimize import optimize
-from gaitplan.robots import builtin_robots
+from gaitplan.robot.descriptions import builtin_robots
+from gaitplan.search.optimizer import optimize
 
 
 def main(argv=None) -> int:

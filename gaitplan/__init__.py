@@ -14,9 +14,7 @@ Typical use::
     best = optimize(problem, 0.4)
 """
 
-from .energy import PowerCoefficients, power_coefficients
-from .evaluate import CONSTRAINT_NAMES, EvalResult, ModelOptions, Problem, Scores, evaluate
-from .exceptions import (
+from gaitplan.exceptions import (
     GaitplanError,
     ParameterError,
     ResultFileError,
@@ -24,15 +22,31 @@ from .exceptions import (
     UnreachablePoseError,
     ViewerError,
 )
-from .methods import METHODS, make_pattern
-from .natural import Natural1Pattern, Natural2Pattern, NaturalZMPPattern
-from .optimize import Bounds, FeasibilityMap, Optimum, feasibility_map, optimize, sweep
-from .params import BipedParams, FootParams, GaitParams, Limits, MotorParams
-from .pattern import GaitBatch, StepPattern, StepSamples
-from .proposed import FixedZMPPattern, ProposedPattern
-from .robot import Leg, Robot, load_paper_robot
-from .urdf import paper_biped_urdf, write_urdf
-from .walk import Walk, walk
+from gaitplan.model.methods import METHODS, make_pattern
+from gaitplan.model.natural import Natural1Pattern, Natural2Pattern, NaturalZMPPattern
+from gaitplan.model.params import BipedParams, FootParams, GaitParams, Limits, MotorParams
+from gaitplan.model.pattern import GaitBatch, StepPattern, StepSamples
+from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
+from gaitplan.model.walk import Walk, walk
+from gaitplan.robot.biped import Leg, Robot, load_paper_robot
+from gaitplan.robot.urdf import paper_biped_urdf, write_urdf
+from gaitplan.scoring.energy import PowerCoefficients, power_coefficients
+from gaitplan.scoring.problem import (
+    CONSTRAINT_NAMES,
+    EvalResult,
+    ModelOptions,
+    Problem,
+    Scores,
+    evaluate,
+)
+from gaitplan.search.optimizer import (
+    Bounds,
+    FeasibilityMap,
+    Optimum,
+    feasibility_map,
+    optimize,
+    sweep,
+)
 
 __version__ = "0.1.0"
 

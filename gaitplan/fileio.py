@@ -11,7 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
-from .exceptions import ResultFileError
+from gaitplan.exceptions import ResultFileError
 
 
 def atomic_write(

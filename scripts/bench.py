@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitplan.evaluate import ModelOptions, Problem
+from gaitplan.scoring.problem import ModelOptions, Problem
 
 
 def _median_ms(fn, repeat: int, per: int = 1) -> float:
@@ -70,7 +70,7 @@ def bench_candidates(batch: int, repeat: int) -> dict:
 def bench_talos(batch: int, repeat: int) -> dict:
     """Per-candidate time on Talos (example-robot-data), batched, and its MSR agreement
     with the per-sample reference path on the same time grid."""
-    from gaitplan.robots import builtin_robots
+    from gaitplan.robot.descriptions import builtin_robots
 
     fast = builtin_robots()["talos"].problem()
     ref = fast.with_options(kinematics="reference")

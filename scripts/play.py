@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import sys
 
-from gaitplan.viewer import play_main
+from gaitplan.viz.viewer import play_main
 
 if __name__ == "__main__":
     sys.exit(play_main())

@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitplan import study as st
 from gaitplan.cli import positive_int
-from gaitplan.evaluate import CONSTRAINT_NAMES, Problem
 from gaitplan.exceptions import GaitplanError, ResultFileError
-from gaitplan.jobs import commit_out_dir, make_executor, prepare_out_dir, settings
 from gaitplan.progress import ProgressBar
+from gaitplan.scoring.problem import CONSTRAINT_NAMES, Problem
+from gaitplan.search.main_job import commit_out_dir, make_executor, prepare_out_dir, settings
+from gaitplan.studies import paper as st
 
 FORMAT = "gaitplan.reproduction/1"
 DATA_BEGIN = "<!-- reproduction-data"
@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def run(args, out: Path, staging: Path, doc: Path, argv: list[str]) -> dict:
     """Run every study, write the data files and plots into ``staging``; the summary."""
-    from gaitplan.robot import load_paper_robot
+    from gaitplan.robot.biped import load_paper_robot
 
     t0 = time.perf_counter()
     cfg = st.StudySettings.quick() if args.quick else st.StudySettings()
@@ -229,9 +229,9 @@ def _record_json(o: st.OptimumRecord) -> dict:
 
 def write_reading(r: st.ReadingStudy, folder: Path) -> dict[str, str]:
     """CSV, JSON and PNG files of one reading; {role: file name}."""
-    from gaitplan.optimize import FeasibilityMap
-    from gaitplan.plots import plot_feasibility, plot_sweep
-    from gaitplan.study_plots import plot_eta, plot_methods
+    from gaitplan.search.optimizer import FeasibilityMap
+    from gaitplan.viz.plots import plot_feasibility, plot_sweep
+    from gaitplan.viz.study_plots import plot_eta, plot_methods
 
     f5 = r.fig5
     grid = FeasibilityMap(f5.speed, f5.step_length, f5.com_height, f5.msr, f5.feasible, f5.ok)

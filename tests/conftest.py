@@ -10,9 +10,9 @@ import pytest
 # Make the test helpers (pinocchio_refs) importable as top-level modules.
 sys.path.insert(0, str(Path(__file__).parent))
 
-from gaitplan.params import BipedParams
-from gaitplan.robot import Robot, load_paper_robot
-from gaitplan.urdf import paper_biped_urdf
+from gaitplan.model.params import BipedParams
+from gaitplan.robot.biped import Robot, load_paper_robot
+from gaitplan.robot.urdf import paper_biped_urdf
 
 
 @pytest.fixture(scope="session")

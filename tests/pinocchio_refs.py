@@ -1,6 +1,6 @@
 """Reference computations built with Pinocchio's own API, for tests.
 
-``sole_rooted_model`` rebuilds one leg of a :class:`~gaitplan.robot.Robot` as a
+``sole_rooted_model`` rebuilds one leg of a :class:`~gaitplan.robot.biped.Robot` as a
 fixed-base chain rooted at its sole, with the trunk's inertia at the end of the
 chain: the robot standing on that foot. Its ``computeGeneralizedGravity`` is
 then the joint torques that hold the trunk still under gravity, an answer
@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from gaitplan.robot import Leg, Robot, revolute_axis
+from gaitplan.robot.biped import Leg, Robot, revolute_axis
 
 
 def sole_rooted_model(robot: Robot, leg: Leg | str) -> tuple[pin.Model, list[int]]:

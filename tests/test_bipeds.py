@@ -14,12 +14,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from gaitplan.evaluate import Problem
 from gaitplan.exceptions import RobotModelError
-from gaitplan.kinematics import configuration, leg_motion
-from gaitplan.optimize import Bounds, optimize
-from gaitplan.robot import Robot
-from gaitplan.robots import builtin_robots, example_robot_data_dir, load_description
+from gaitplan.robot.biped import Robot
+from gaitplan.robot.descriptions import builtin_robots, example_robot_data_dir, load_description
+from gaitplan.robot.kinematics import configuration, leg_motion
+from gaitplan.scoring.problem import Problem
+from gaitplan.search.optimizer import Bounds, optimize
 
 pytest.importorskip("pinocchio")
 BIPEDS = ("talos", "romeo", "g1", "icub")

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitplan.params import FootParams, GaitParams
-from gaitplan.viewer import RobotVisual, export_html, gait_walk
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.viz.viewer import RobotVisual, export_html, gait_walk
 
 CHROMIUM = Path("/usr/bin/chromium")
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "browser"
@@ -135,7 +135,7 @@ def test_live_server_page_receives_the_scene_and_plays(browser):
     """The page served by the viewer on 127.0.0.1 gets the whole scene over its websocket:
     every robot visual is a mesh in the page, and the animation, as long as the walk at
     the speed factor, is playing."""
-    from gaitplan.viewer import show_walk
+    from gaitplan.viz.viewer import show_walk
 
     walk = gait_walk(GaitParams(0.4, 0.3, 0.72), FootParams(), n_steps=2, n_samples=40)
     with show_walk(walk, RobotVisual.load(), speed_factor=2.0) as viewer:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gaitplan.cli import main
-from gaitplan.evaluate import EvalResult
+from gaitplan.scoring.problem import EvalResult
 
 ROOT = Path(__file__).resolve().parents[1]
 GAIT = ["--speed", "0.4", "--step-length", "0.3", "--com-height", "0.65"]

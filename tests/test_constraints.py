@@ -10,7 +10,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from gaitplan.constraints import (
+from gaitplan.model.forces import com_force
+from gaitplan.model.params import FootParams, GaitParams, Limits
+from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, SSP, COMState, GaitBatch, StepSamples
+from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
+from gaitplan.scoring.constraints import (
     ConstraintResult,
     friction,
     geometry_result,
@@ -19,10 +23,6 @@ from gaitplan.constraints import (
     zmp_distance,
     zmp_stability,
 )
-from gaitplan.forces import com_force
-from gaitplan.params import FootParams, GaitParams, Limits
-from gaitplan.pattern import DSP_FIRST, DSP_LAST, SSP, COMState, GaitBatch, StepSamples
-from gaitplan.proposed import FixedZMPPattern, ProposedPattern
 
 G = 9.81
 GAIT = GaitParams(0.4, 0.3, 0.5)

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from gaitplan.energy import power_coefficients, specific_resistance, step_energy
 from gaitplan.exceptions import ParameterError
-from gaitplan.params import MotorParams
+from gaitplan.model.params import MotorParams
+from gaitplan.scoring.energy import power_coefficients, specific_resistance, step_energy
 
 
 def _electrical_power(m: MotorParams, tau, qdot):
@@ -101,7 +101,7 @@ def test_single_support_pose_held_still_costs_a_tau_squared_times_T(paper_robot)
     """
     from pinocchio_refs import gravity_torques
 
-    from gaitplan.kinematics import leg_motion
+    from gaitplan.robot.kinematics import leg_motion
 
     robot = paper_robot
     T, n = 0.8, 41

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from gaitplan.evaluate import CONSTRAINT_NAMES, EvalResult, ModelOptions, Problem
 from gaitplan.exceptions import ParameterError, ResultFileError
-from gaitplan.params import FootParams
+from gaitplan.model.params import FootParams
+from gaitplan.scoring.problem import CONSTRAINT_NAMES, EvalResult, ModelOptions, Problem
 
 
 @pytest.fixture(scope="module")
@@ -161,7 +161,9 @@ def test_evaluate_shortcut_equals_problem_evaluate(paper_robot):
     """gaitplan.evaluate(...) is Problem(...).evaluate(...) with the same options."""
     import gaitplan
 
-    a = gaitplan.evaluate(0.5, 0.3, 0.6, robot=paper_robot, eta=0.3, force_convention="as_printed")
+    a = gaitplan.evaluate(
+        0.5, 0.3, 0.6, robot=paper_robot, eta=0.3, force_convention="as_printed"
+    )
     p = Problem(
         paper_robot, foot=FootParams(eta=0.3), options=ModelOptions(force_convention="as_printed")
     )

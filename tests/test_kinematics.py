@@ -10,7 +10,8 @@ import pytest
 from pinocchio_refs import gravity_torques
 
 from gaitplan.exceptions import ParameterError, UnreachablePoseError
-from gaitplan.kinematics import (
+from gaitplan.robot.biped import Robot
+from gaitplan.robot.kinematics import (
     closed_form_leg,
     configuration,
     leg_extension,
@@ -18,7 +19,6 @@ from gaitplan.kinematics import (
     relative_jacobian,
     solve_ik,
 )
-from gaitplan.robot import Robot
 
 G = 9.81
 

@@ -9,17 +9,17 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from gaitplan.constraints import zmp_distance
 from gaitplan.exceptions import ParameterError
-from gaitplan.natural import (
+from gaitplan.model.natural import (
     HARMONICS_MAX,
     Natural1Pattern,
     Natural2Pattern,
     NaturalZMPPattern,
     azr_excursion,
 )
-from gaitplan.params import FootParams, GaitParams
-from gaitplan.pattern import SSP, GaitBatch
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.model.pattern import SSP, GaitBatch
+from gaitplan.scoring.constraints import zmp_distance
 
 CLASSES = (Natural1Pattern, Natural2Pattern)
 

@@ -5,8 +5,8 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from gaitplan.evaluate import Problem
-from gaitplan.optimize import Bounds, default_bounds, optimize, sweep
+from gaitplan.scoring.problem import Problem
+from gaitplan.search.optimizer import Bounds, default_bounds, optimize, sweep
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +86,7 @@ def test_sweep_results_do_not_depend_on_the_executor(problem):
 
 def test_interior_optimum_beats_a_fine_grid_around_it(paper_robot):
     """With viscous friction the optimum at 1.7 m/s leaves the bounds: no grid point beats it."""
-    from gaitplan.params import MotorParams
+    from gaitplan.model.params import MotorParams
 
     problem = Problem(paper_robot, motors=MotorParams(F_v=1e-4))
     opt = optimize(problem, 1.7)
@@ -108,9 +108,9 @@ def test_a_bound_that_stops_the_optimum_is_reported(problem):
 def test_default_box_is_the_papers_and_follows_a_taller_robot(problem):
     """The paper's robot gets the paper's box; a longer-legged variant gets a box reaching its
     full standing height, where its optimum then lies (GC binds, not the box)."""
-    from gaitplan.params import BipedParams
-    from gaitplan.robot import Robot
-    from gaitplan.urdf import paper_biped_urdf
+    from gaitplan.model.params import BipedParams
+    from gaitplan.robot.biped import Robot
+    from gaitplan.robot.urdf import paper_biped_urdf
 
     assert default_bounds(problem) == Bounds()
     tall = Problem(Robot.from_urdf(paper_biped_urdf(BipedParams(thigh=0.45, shank=0.45))))

@@ -12,9 +12,9 @@ from scipy.integrate import quad, solve_ivp
 from scipy.spatial import ConvexHull
 
 from gaitplan.exceptions import ParameterError
-from gaitplan.params import FootParams, GaitParams
-from gaitplan.pattern import DSP_FIRST, DSP_LAST, SSP, GaitBatch
-from gaitplan.proposed import FixedZMPPattern, ProposedPattern
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, SSP, GaitBatch
+from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
 
 G = 9.81
 FOOT = FootParams()  # a = 0.1, b = 0.05, eta = 0.6

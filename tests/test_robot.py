@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from gaitplan.exceptions import GaitplanError, RobotModelError
-from gaitplan.robot import Robot
+from gaitplan.robot.biped import Robot
 
 
 def _rename(xml: str, mapping: dict[str, str]) -> str:

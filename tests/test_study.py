@@ -1,4 +1,4 @@
-"""Tests of the paper's studies (gaitplan.study) and scripts/reproduce_paper.py."""
+"""Tests of the paper's studies (gaitplan.studies.paper) and scripts/reproduce_paper.py."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitplan import study as st
-from gaitplan.evaluate import CONSTRAINT_NAMES, ModelOptions, Problem
+from gaitplan.scoring.problem import CONSTRAINT_NAMES, ModelOptions, Problem
+from gaitplan.studies import paper as st
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "reproduce_paper.py"

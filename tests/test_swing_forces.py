@@ -8,16 +8,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitplan.exceptions import ParameterError
-from gaitplan.forces import (
+from gaitplan.model.forces import (
     com_force,
     half_dsp_travel,
     support_share,
     support_share_rate,
 )
-from gaitplan.params import FootParams, GaitParams
-from gaitplan.pattern import DSP_FIRST, DSP_LAST, SSP, GaitBatch
-from gaitplan.proposed import FixedZMPPattern, ProposedPattern
-from gaitplan.swing import swing_foot
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, SSP, GaitBatch
+from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
+from gaitplan.model.swing import swing_foot
 
 G = 9.81
 GAIT = GaitParams(0.4, 0.3, 0.5)

@@ -10,9 +10,9 @@ import pytest
 import yourdfpy
 
 from gaitplan.cli import main
-from gaitplan.params import BipedParams
-from gaitplan.robot import Robot
-from gaitplan.urdf import paper_biped_urdf, write_urdf
+from gaitplan.model.params import BipedParams
+from gaitplan.robot.biped import Robot
+from gaitplan.robot.urdf import paper_biped_urdf, write_urdf
 
 REPO = Path(__file__).resolve().parent.parent
 COMMITTED = REPO / "robots" / "paper_biped.urdf"

@@ -18,10 +18,10 @@ import pytest
 import umsgpack
 
 from gaitplan.exceptions import ResultFileError, ViewerError
-from gaitplan.html_export import RecordingWindow
-from gaitplan.meshcat_server import DEFAULT_PORT, MeshcatServer
-from gaitplan.params import FootParams, GaitParams
-from gaitplan.viewer import (
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.viz.html_export import RecordingWindow
+from gaitplan.viz.meshcat_server import DEFAULT_PORT, MeshcatServer
+from gaitplan.viz.viewer import (
     FPS,
     RobotVisual,
     draw_walk,
@@ -149,7 +149,7 @@ def test_explicit_port_in_use_is_a_clear_error_and_none_searches_the_next():
 def test_server_ends_when_its_parent_is_killed():
     """A parent killed with SIGKILL (no cleanup) leaves no meshcat server behind."""
     code = (
-        "from gaitplan.meshcat_server import MeshcatServer; import time\n"
+        "from gaitplan.viz.meshcat_server import MeshcatServer; import time\n"
         "s = MeshcatServer.start(); print(s.pid, flush=True); time.sleep(60)\n"
     )
     parent = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
@@ -316,7 +316,7 @@ def test_cli_bad_inputs_exit_2_with_one_line(tmp_path, capsys):
 
 def test_cli_html_export_and_result_file(tmp_path, capsys):
     """`play --html` writes the file and exits 0 without serving; a saved result plays too."""
-    from gaitplan.evaluate import Problem
+    from gaitplan.scoring.problem import Problem
 
     out_html = tmp_path / "w.html"
     code, out, _ = _run([*GAIT_ARGS, "--steps", "2", "--html", str(out_html)], capsys)
@@ -330,8 +330,8 @@ def test_cli_html_export_and_result_file(tmp_path, capsys):
 def test_result_of_another_robot_is_refused(tmp_path):
     """A result computed for another robot is not played on this one: ResultFileError
     naming both robots."""
-    from gaitplan.evaluate import Problem
-    from gaitplan.viewer import result_walk
+    from gaitplan.scoring.problem import Problem
+    from gaitplan.viz.viewer import result_walk
 
     res = Problem().evaluate(0.4, 0.3, 0.72)
     npz = res.save(tmp_path / "r.npz")
@@ -358,7 +358,7 @@ def test_a_robot_with_meshes_is_drawn_with_its_own_meshes():
     its URDF is a node holding that file, and a mirrored mesh (negative scale, det < 0)
     keeps its mirror in the static shape transform while the animated placement stays a
     proper rotation."""
-    from gaitplan.robot import Robot
+    from gaitplan.robot.biped import Robot
 
     share = _example_robot_data_share()
     if share is None:
@@ -401,10 +401,10 @@ def test_play_from_gait_options_uses_the_robots_stance_width():
     """Without a result file, the walk's feet are placed at the robot's own stance width."""
     import argparse
 
-    from gaitplan.params import BipedParams
-    from gaitplan.robot import Robot
-    from gaitplan.urdf import paper_biped_urdf
-    from gaitplan.viewer import RobotVisual, _walk_from_args
+    from gaitplan.model.params import BipedParams
+    from gaitplan.robot.biped import Robot
+    from gaitplan.robot.urdf import paper_biped_urdf
+    from gaitplan.viz.viewer import RobotVisual, _walk_from_args
 
     xml = paper_biped_urdf(BipedParams(hip_width=0.2))
     visual = RobotVisual.load(Robot.from_urdf(xml), urdf=xml)

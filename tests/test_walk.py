@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from gaitplan.exceptions import ParameterError
-from gaitplan.params import FootParams, GaitParams
-from gaitplan.pattern import SSP, GaitBatch
-from gaitplan.proposed import FixedZMPPattern, ProposedPattern
-from gaitplan.walk import LEFT, RIGHT, walk
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.model.pattern import SSP, GaitBatch
+from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
+from gaitplan.model.walk import LEFT, RIGHT, walk
 
 GAIT = GaitParams(0.4, 0.3, 0.5)
 

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .forces import check_convention, check_mass, support_share
-from .params import FootParams, Limits
-from .pattern import DSP_FIRST, DSP_LAST, SSP, StepPattern, StepSamples
+from gaitplan.model.forces import check_convention, check_mass, support_share
+from gaitplan.model.params import FootParams, Limits
+from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, SSP, StepPattern, StepSamples
 
 
 @dataclass(frozen=True)
@@ -215,7 +215,7 @@ def yaw_moment_values(
 
     c is the support sole's centre (0, W/2) in SSP; in DSP it is the centre of the
     sole of the leg with the larger share (the support leg when w >= 1/2, otherwise
-    the other foot at (-+S, -W/2)). F is :func:`~gaitplan.forces.com_force` with
+    the other foot at (-+S, -W/2)). F is :func:`~gaitplan.model.forces.com_force` with
     ``convention`` (the two conventions give M_z of opposite signs, equal |M_z|).
     """
     g = pattern.gait
@@ -255,7 +255,7 @@ def yaw_moment(
         samples: The sampled step.
         pattern: Its pattern.
         mass: Total mass m [kg].
-        limits: Y_max (default :class:`~gaitplan.params.Limits`).
+        limits: Y_max (default :class:`~gaitplan.model.params.Limits`).
         convention: ``force_convention`` of the leg force ("physical" or "as_printed").
         share: The support share w (K, N) if already computed.
     """

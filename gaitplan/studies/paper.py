@@ -29,10 +29,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .evaluate import CONSTRAINT_NAMES, Problem, Scores
-from .exceptions import ParameterError
-from .optimize import Bounds, Optimum, feasibility_map, optimize
-from .params import MotorParams
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.params import MotorParams
+from gaitplan.scoring.problem import CONSTRAINT_NAMES, Problem, Scores
+from gaitplan.search.optimizer import Bounds, Optimum, feasibility_map, optimize
 
 #: Model readings of the study: name -> ModelOptions changes.
 READINGS: dict[str, dict] = {

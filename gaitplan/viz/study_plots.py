@@ -1,7 +1,7 @@
-"""PNG plots of the paper's Figs. 7 and 8 (Figs. 5 and 6 use :mod:`gaitplan.plots`).
+"""PNG plots of the paper's Figs. 7 and 8 (Figs. 5 and 6 use :mod:`gaitplan.viz.plots`).
 
 matplotlib is imported inside each function with the non-interactive Agg
-backend, as in :mod:`gaitplan.plots`.
+backend, as in :mod:`gaitplan.viz.plots`.
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import _pyplot, _save
-from .study import Fig7Study, Fig8Study
+from gaitplan.studies.paper import Fig7Study, Fig8Study
+from gaitplan.viz.plots import _pyplot, _save
 
 
 def plot_eta(study: Fig7Study, path: str | os.PathLike[str], title: str = "") -> Path:

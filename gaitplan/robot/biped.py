@@ -41,8 +41,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import RobotModelError
-from .params import BipedParams
+from gaitplan.exceptions import RobotModelError
+from gaitplan.model.params import BipedParams
 
 #: Short names of Pinocchio's 1-DOF revolute joint models and their local axes.
 _REVOLUTE_AXES = {
@@ -119,7 +119,7 @@ class Robot:
 
     Build it with :meth:`from_urdf` or :func:`load_paper_robot`, once, and pass
     it explicitly. ``data`` holds the reference configuration's kinematics from
-    loading; :mod:`gaitplan.kinematics` works on a Pinocchio data of its own per
+    loading; :mod:`gaitplan.robot.kinematics` works on a Pinocchio data of its own per
     thread (kept in ``cache``), so one robot may serve several threads.
 
     Attributes:
@@ -317,8 +317,8 @@ class Robot:
 
 
 def load_paper_robot(params: BipedParams | None = None) -> Robot:
-    """The paper's biped (:func:`gaitplan.urdf.paper_biped_urdf`), built in memory."""
-    from .urdf import paper_biped_urdf
+    """The paper's biped (:func:`gaitplan.robot.urdf.paper_biped_urdf`), built in memory."""
+    from gaitplan.robot.urdf import paper_biped_urdf
 
     p = params if params is not None else BipedParams()
     return Robot.from_urdf(paper_biped_urdf(p))

@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 import yourdfpy
 
-from .fileio import write_text_atomic
-from .params import BipedParams
+from gaitplan.fileio import write_text_atomic
+from gaitplan.model.params import BipedParams
 
 #: Name of the generated robot.
 ROBOT_NAME = "paper_biped"

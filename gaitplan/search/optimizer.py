@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from .evaluate import CONSTRAINT_NAMES, EvalResult, Problem, Scores, json_number
-from .exceptions import ParameterError
+from gaitplan.exceptions import ParameterError
+from gaitplan.scoring.problem import CONSTRAINT_NAMES, EvalResult, Problem, Scores, json_number
 
 
 @dataclass(frozen=True)
@@ -192,7 +192,8 @@ def optimize(
     """The feasible minimum of J over (S, z_c) at one speed.
 
     Args:
-        problem: The robot, pattern and model options (see :class:`~gaitplan.evaluate.Problem`).
+        problem: The robot, pattern and model options
+            (:class:`~gaitplan.scoring.problem.Problem`).
         speed: V [m/s].
         bounds: Search box (default :func:`default_bounds`: for the paper's robot
             S in [0.05, 1.2] m, z_c in [0.35, 0.85] m).

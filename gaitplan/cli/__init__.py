@@ -15,7 +15,7 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 
-from .exceptions import GaitplanError
+from gaitplan.exceptions import GaitplanError
 
 EXIT_ERROR = 2
 
@@ -72,7 +72,7 @@ def positive_int(text: str) -> int:
 
 
 def _add_urdf_parser(subparsers: argparse._SubParsersAction) -> None:
-    from .params import BipedParams
+    from gaitplan.model.params import BipedParams
 
     d = BipedParams()
     p = subparsers.add_parser(
@@ -103,8 +103,8 @@ def _add_urdf_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run_urdf(args: argparse.Namespace) -> int:
-    from .params import BipedParams
-    from .urdf import paper_biped_urdf, write_urdf
+    from gaitplan.model.params import BipedParams
+    from gaitplan.robot.urdf import paper_biped_urdf, write_urdf
 
     params = BipedParams(
         thigh=args.thigh,
@@ -156,9 +156,9 @@ def speed_list(text: str) -> list[float]:
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
     """Options that choose the pattern, the model readings and the limits."""
-    from .evaluate import COEFFICIENTS, FORCE_CONVENTIONS, KINEMATICS
-    from .methods import METHODS
-    from .params import FootParams, Limits, MotorParams
+    from gaitplan.model.methods import METHODS
+    from gaitplan.model.params import FootParams, Limits, MotorParams
+    from gaitplan.scoring.problem import COEFFICIENTS, FORCE_CONVENTIONS, KINEMATICS
 
     foot, lim, mot = FootParams(), Limits(), MotorParams()
     g = p.add_argument_group("pattern and model")
@@ -267,12 +267,12 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def problem_from_args(args: argparse.Namespace):
-    """The :class:`~gaitplan.evaluate.Problem` that the model options describe."""
+    """The :class:`~gaitplan.scoring.problem.Problem` that the model options describe."""
     import dataclasses
 
-    from .evaluate import ModelOptions
-    from .params import Limits
-    from .robots import robot_description
+    from gaitplan.model.params import Limits
+    from gaitplan.robot.descriptions import robot_description
+    from gaitplan.scoring.problem import ModelOptions
 
     options = ModelOptions(
         method=args.method,
@@ -305,7 +305,7 @@ def _check_outputs(*paths: str | None) -> None:
     import os
     from pathlib import Path
 
-    from .exceptions import ResultFileError
+    from gaitplan.exceptions import ResultFileError
 
     for path in paths:
         if path is None:
@@ -389,7 +389,7 @@ def _format_result(r) -> str:
 
 
 def _add_bounds_arguments(p: argparse.ArgumentParser) -> None:
-    from .optimize import Bounds
+    from gaitplan.search.optimizer import Bounds
 
     b = Bounds()
     g = p.add_argument_group(
@@ -412,7 +412,7 @@ def _add_bounds_arguments(p: argparse.ArgumentParser) -> None:
 
 def _bounds_from_args(args: argparse.Namespace, problem):
     """The search box: the options given, the rest from the robot's default box."""
-    from .optimize import Bounds, default_bounds
+    from gaitplan.search.optimizer import Bounds, default_bounds
 
     d = default_bounds(problem)
     pick = [v if v is not None else dv for v, dv in zip(
@@ -437,7 +437,7 @@ def _add_optimize_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run_optimize(args: argparse.Namespace) -> int:
-    from .optimize import optimize
+    from gaitplan.search.optimizer import optimize
 
     _check_outputs(args.save, args.csv)
     problem = problem_from_args(args)
@@ -453,7 +453,7 @@ def _run_optimize(args: argparse.Namespace) -> int:
             out["result"] = opt.result.summary()
         _emit_json(out)
     else:
-        from .jobs import format_table
+        from gaitplan.search.main_job import format_table
 
         print(format_table([opt]))
         if not opt.feasible:
@@ -476,7 +476,7 @@ _RUN_DESCRIPTION = (
 
 def configure_run_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The main job's options (``gaitplan run`` and ``scripts/run_opt.py``)."""
-    from .jobs import default_speeds
+    from gaitplan.search.main_job import default_speeds
 
     p.add_argument(
         "--speeds",
@@ -513,7 +513,13 @@ def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int
 def _run_run(args: argparse.Namespace) -> int:
     import shutil
 
-    from .jobs import format_table, make_executor, prepare_out_dir, run_speed_sweep, table_rows
+    from gaitplan.search.main_job import (
+        format_table,
+        make_executor,
+        prepare_out_dir,
+        run_speed_sweep,
+        table_rows,
+    )
 
     # An unwritable output folder fails here, before any work, leaving nothing behind.
     _, staging = prepare_out_dir(args.out)
@@ -549,7 +555,7 @@ def _cpu_count() -> int:
 
 
 def _add_play_parser(subparsers: argparse._SubParsersAction) -> None:
-    from .viewer import add_play_parser
+    from gaitplan.viz.viewer import add_play_parser
 
     add_play_parser(subparsers)
 
@@ -560,15 +566,15 @@ def _add_robots_parser(subparsers: argparse._SubParsersAction) -> None:
         help="list the built-in robots (names for --robot)",
         description="List the built-in robots: the paper's biped and the example-robot-data "
         "bipeds, with their URDF and whether it is installed. Any other biped: "
-        "--robot FILE.toml (see gaitplan.robots).",
+        "--robot FILE.toml (see gaitplan.robot.descriptions).",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     p.set_defaults(handler=_run_robots)
 
 
 def _run_robots(args: argparse.Namespace) -> int:
-    from .exceptions import RobotModelError
-    from .robots import builtin_robots
+    from gaitplan.exceptions import RobotModelError
+    from gaitplan.robot.descriptions import builtin_robots
 
     rows = []
     for name, d in builtin_robots().items():

@@ -3,7 +3,7 @@
 A :class:`RobotDescription` names the URDF (a file, a file inside
 example-robot-data, or the paper's biped built in memory), the folders that
 resolve its meshes, and what a URDF cannot say: the sole size, the sole and
-trunk frames when they cannot be found (see :mod:`gaitplan.robot`), the motor
+trunk frames when they cannot be found (see :mod:`gaitplan.robot.biped`), the motor
 and gear ratio of each joint (default: the paper's Maxon motor with n = 100),
 and the reference configuration that seeds the IK (an SRDF group state,
 ``half_sitting`` where there is one).
@@ -39,9 +39,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .exceptions import GaitplanError, ParameterError, RobotModelError
-from .params import FootParams, MotorParams
-from .robot import Robot, load_paper_robot
+from gaitplan.exceptions import GaitplanError, ParameterError, RobotModelError
+from gaitplan.model.params import FootParams, MotorParams
+from gaitplan.robot.biped import Robot, load_paper_robot
 
 _TOML_KEYS = {
     "name",
@@ -149,7 +149,7 @@ class RobotDescription:
 
     # -- the pipeline ---------------------------------------------------------
     def load(self) -> Robot:
-        """The :class:`~gaitplan.robot.Robot` (Pinocchio model, legs found)."""
+        """The :class:`~gaitplan.robot.biped.Robot` (Pinocchio model, legs found)."""
         path = self.urdf_path()
         if path is None:
             robot = load_paper_robot()
@@ -188,7 +188,7 @@ class RobotDescription:
         return [self.motors.get(j, self.motor) for j in joint_names]
 
     def problem(self, robot: Robot | None = None, *, eta: float | None = None, **kwargs):
-        """A :class:`~gaitplan.evaluate.Problem` for this robot.
+        """A :class:`~gaitplan.scoring.problem.Problem` for this robot.
 
         Args:
             robot: The loaded robot (default: :meth:`load`).
@@ -196,7 +196,7 @@ class RobotDescription:
             **kwargs: Other ``Problem`` arguments (limits, options, step_width, ...);
                 ``foot`` and ``motors`` default to this description's.
         """
-        from .evaluate import Problem
+        from gaitplan.scoring.problem import Problem
 
         robot = robot if robot is not None else self.load()
         if "foot" not in kwargs:
@@ -291,7 +291,7 @@ def robot_description(name_or_path: str | os.PathLike[str]) -> RobotDescription:
 
 
 def load_robot(name_or_path: str | os.PathLike[str]) -> Robot:
-    """The :class:`~gaitplan.robot.Robot` of :func:`robot_description`."""
+    """The :class:`~gaitplan.robot.biped.Robot` of :func:`robot_description`."""
     return robot_description(name_or_path).load()
 
 

@@ -14,7 +14,7 @@ port always listens on 127.0.0.1. The child:
   server is left behind even if the parent is killed;
 * ends on SIGTERM and SIGINT.
 
-Run as ``python -m gaitplan.meshcat_server --host H [--port P] --parent PID``
+Run as ``python -m gaitplan.viz.meshcat_server --host H [--port P] --parent PID``
 (the parent does this for you: :class:`MeshcatServer`).
 """
 
@@ -31,7 +31,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-from .exceptions import ViewerError
+from gaitplan.exceptions import ViewerError
 
 #: First web port tried when none is given (meshcat's own default).
 DEFAULT_PORT = 7000
@@ -164,7 +164,7 @@ class MeshcatServer:
         """
         if port is not None and not 0 < int(port) < 65536:
             raise ViewerError(f"--port {port} is not a TCP port (1..65535)")
-        cmd = [sys.executable, "-m", "gaitplan.meshcat_server", "--host", host]
+        cmd = [sys.executable, "-m", "gaitplan.viz.meshcat_server", "--host", host]
         cmd += ["--parent", str(os.getpid())]
         if port is not None:
             cmd += ["--port", str(int(port))]

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import GaitParams
-from .pattern import DSP_FIRST, DSP_LAST, GaitBatch
+from gaitplan.model.params import GaitParams
+from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, GaitBatch
 
 
 @dataclass(frozen=True)

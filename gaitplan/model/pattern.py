@@ -4,7 +4,7 @@ A pattern describes ONE step (MODEL.md section 1): t in [-T/2, T/2], left foot
 supporting, centred at (0, +W/2); the COM goes from x = -S/2 to x = +S/2 at
 the constant height z_c. Patterns are batched: one object can hold K candidate
 gaits (arrays of shape (K, 1)) so that the optimiser evaluates many candidates
-in one numpy call; a pattern built from one :class:`~gaitplan.params.GaitParams`
+in one numpy call; a pattern built from one :class:`~gaitplan.model.params.GaitParams`
 is the batch K = 1, and the same code serves both.
 
 Segments. Every pattern has the phase boundaries -T/2, -T_ss/2, T_ss/2, T/2,
@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import ParameterError
-from .params import GRAVITY, FootParams, GaitParams
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.params import GRAVITY, FootParams, GaitParams
 
 #: Phase codes used in :attr:`StepSamples.phase`.
 DSP_FIRST, SSP, DSP_LAST = 0, 1, 2
@@ -35,7 +35,7 @@ DSP_FIRST, SSP, DSP_LAST = 0, 1, 2
 class GaitBatch:
     """K candidate gaits that share W, C, DSP ratio and g; arrays of shape (K, 1).
 
-    The fields mirror :class:`~gaitplan.params.GaitParams`.
+    The fields mirror :class:`~gaitplan.model.params.GaitParams`.
     """
 
     speed: np.ndarray  # V [m/s], (K, 1)
@@ -86,7 +86,7 @@ class GaitBatch:
         return self.speed.shape[0]
 
     def params(self, k: int) -> GaitParams:
-        """Candidate k as :class:`~gaitplan.params.GaitParams`."""
+        """Candidate k as :class:`~gaitplan.model.params.GaitParams`."""
         return GaitParams(
             float(self.speed[k, 0]),
             float(self.step_length[k, 0]),

@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import ParameterError
-from .params import MotorParams
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.params import MotorParams
 
 COEFFICIENTS = ("consistent", "as_printed")
 

@@ -65,10 +65,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constraints import zmp_distance
-from .exceptions import ParameterError
-from .params import FootParams, GaitParams
-from .pattern import COMState, GaitBatch, StepPattern
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.model.pattern import COMState, GaitBatch, StepPattern
+from gaitplan.scoring.constraints import zmp_distance
 
 #: Automatic choice of the number of sagittal harmonics N (option ``harmonics=None``):
 #: ``N = ceil(HARMONICS_GAIN sqrt(P))`` clipped to [HARMONICS_MIN, HARMONICS_MAX], with
@@ -93,7 +93,7 @@ class NaturalZMPPattern(StepPattern):
     """Natural-ZMP pattern: Fourier-series LIPM solution with Lanczos sigma factors.
 
     Args:
-        gait: One gait, or a :class:`~gaitplan.pattern.GaitBatch` of K candidates.
+        gait: One gait, or a :class:`~gaitplan.model.pattern.GaitBatch` of K candidates.
         foot: The sole and its AZR (eta a, eta b); shared by the batch.
         lateral_method: 1 (lateral ZMP reference at the sole centre line in single
             support) or 2 (on an arc from the centre to the inner AZR edge).
@@ -240,7 +240,7 @@ class NaturalZMPPattern(StepPattern):
 
         Exact, not a series. Times outside [-T/2, T/2] use the walk's
         continuation (shift by S and mirror in y every step). Shapes as in
-        :meth:`~gaitplan.pattern.StepPattern.state`.
+        :meth:`~gaitplan.model.pattern.StepPattern.state`.
         """
         t_in = np.asarray(t, dtype=float)
         t2 = self._as_batch_times(t_in)
@@ -312,7 +312,7 @@ class AZRExcursion:
     """Where and by how much a pattern's ZMP leaves its allowed region, per candidate.
 
     Scalars for a single gait, (K,) arrays for a batch. The distance is that of
-    :func:`~gaitplan.constraints.zmp_distance` (the SC constraint): to the support
+    :func:`~gaitplan.scoring.constraints.zmp_distance` (the SC constraint): to the support
     sole's AZR in single support, to the hull of both AZRs in double support.
 
     Attributes:
@@ -336,8 +336,8 @@ class AZRExcursion:
 def azr_excursion(pattern: StepPattern, n_samples: int = 400) -> AZRExcursion:
     """Where the ZMP a pattern follows leaves the AZR (or its DSP hull), and by how much.
 
-    A reading of :func:`~gaitplan.constraints.zmp_distance` on the step sampled by
-    :meth:`~gaitplan.pattern.StepPattern.sample`; any pattern works, it is meant for
+    A reading of :func:`~gaitplan.scoring.constraints.zmp_distance` on the step sampled by
+    :meth:`~gaitplan.model.pattern.StepPattern.sample`; any pattern works, it is meant for
     the natural-ZMP baselines whose smoothed ZMP may cross the AZR edge near the
     reference's kinks.
 
@@ -399,7 +399,7 @@ def _series(
         trig: ``np.sin`` or ``np.cos``.
         angle: (H,) basis angles per unit phase [rad].
         theta: (K, M) phases t / T, or (1, M) when every candidate samples the same
-            phases (the grid of :meth:`~gaitplan.pattern.StepPattern.sample` does,
+            phases (the grid of :meth:`~gaitplan.model.pattern.StepPattern.sample` does,
             as the DSP ratio is shared by a batch).
         groups: Candidate rows and how many terms they need (see
             :func:`_harmonic_groups`).

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from .exceptions import ParameterError
+from gaitplan.exceptions import ParameterError
 
 GRAVITY = 9.81  # [m/s^2], MODEL.md section 1
 

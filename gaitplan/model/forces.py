@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exceptions import ParameterError
-from .pattern import DSP_FIRST, DSP_LAST, COMState, StepPattern, StepSamples
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, COMState, StepPattern, StepSamples
 
 #: Accepted values of the ``force_convention`` option.
 FORCE_CONVENTIONS = ("physical", "as_printed")

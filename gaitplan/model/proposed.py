@@ -35,8 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .exceptions import GaitplanError, ParameterError
-from .pattern import COMState, GaitBatch, StepPattern
+from gaitplan.exceptions import GaitplanError, ParameterError
+from gaitplan.model.pattern import COMState, GaitBatch, StepPattern
 
 #: Relative tolerance of the V_ss root.
 _RTOL = 1e-14

@@ -5,7 +5,7 @@ The scene (all under ``/meshcat/gaitplan``):
 * ``robot/<geometry>``: the robot's visual geometry from its URDF (boxes,
   cylinders, spheres, capsules, and its own STL/DAE/OBJ meshes when it has
   them), placed by forward kinematics of the whole-body configuration
-  (:func:`gaitplan.kinematics.configuration`) at every frame;
+  (:func:`gaitplan.robot.kinematics.configuration`) at every frame;
 * ``com_path`` and ``zmp_path``: the COM and ZMP trajectories as lines (the ZMP
   line drawn on the ground, its jumps at the phase changes included);
 * ``footprints/<j>/sole`` and ``footprints/<j>/azr``: each sole placement and
@@ -38,25 +38,25 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .cli import fraction, positive_float, positive_int
-from .exceptions import (
+from gaitplan.cli import fraction, positive_float, positive_int
+from gaitplan.exceptions import (
     GaitplanError,
     ParameterError,
     ResultFileError,
     RobotModelError,
     ViewerError,
 )
-from .fileio import write_text_atomic
-from .html_export import RecordingWindow, standalone_html
-from .meshcat_server import MeshcatServer, ZmqWindow
-from .params import FootParams, GaitParams
-from .walk import Walk
+from gaitplan.fileio import write_text_atomic
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.model.walk import Walk
+from gaitplan.viz.html_export import RecordingWindow, standalone_html
+from gaitplan.viz.meshcat_server import MeshcatServer, ZmqWindow
 
 if TYPE_CHECKING:
     import meshcat
     import pinocchio as pin
 
-    from .robot import Robot
+    from gaitplan.robot.biped import Robot
 
 #: Frames per second of the recorded animation (wall-clock frames).
 FPS = 30
@@ -81,8 +81,8 @@ def gait_walk(
     n_samples: int = 100,
 ) -> Walk:
     """The walk of ``n_steps`` steps of one gait with the pattern called ``method``."""
-    from .methods import make_pattern
-    from .walk import walk
+    from gaitplan.model.methods import make_pattern
+    from gaitplan.model.walk import walk
 
     foot = foot if foot is not None else FootParams()
     if method == "fixed":
@@ -113,7 +113,7 @@ def result_walk(
         ResultFileError: The file is missing, corrupt, not a gaitplan result, or
             computed for another robot than ``robot_name``.
     """
-    from .evaluate import EvalResult
+    from gaitplan.scoring.problem import EvalResult
 
     path = Path(path)
     res = EvalResult.load(path)
@@ -164,7 +164,7 @@ def frames(
 
     Positions are interpolated linearly between the walk's samples (the
     right limit is kept where a sample time appears twice); the joint angles
-    come from :func:`gaitplan.kinematics.leg_motion` at every frame.
+    come from :func:`gaitplan.robot.kinematics.leg_motion` at every frame.
 
     Raises:
         ParameterError: speed_factor or fps not > 0.
@@ -190,7 +190,7 @@ def frames(
     zmp = interp(walk.zmp)
     q = None
     if robot is not None:
-        from .kinematics import configuration, leg_motion
+        from gaitplan.robot.kinematics import configuration, leg_motion
 
         com_vel = interp(walk.com_vel)
         zero = np.zeros_like(com)
@@ -210,7 +210,7 @@ class RobotVisual:
     """A robot's Pinocchio model with its visual geometry.
 
     Attributes:
-        robot: The :class:`~gaitplan.robot.Robot`.
+        robot: The :class:`~gaitplan.robot.biped.Robot`.
         geometry: Its ``pin.GeometryModel`` of visuals.
     """
 
@@ -235,10 +235,10 @@ class RobotVisual:
         """
         import pinocchio as pin
 
-        from .robot import Robot, load_paper_robot
+        from gaitplan.robot.biped import Robot, load_paper_robot
 
         if robot is None and urdf is None:
-            from .urdf import paper_biped_urdf
+            from gaitplan.robot.urdf import paper_biped_urdf
 
             robot, urdf = load_paper_robot(), paper_biped_urdf()
         elif robot is None:
@@ -350,7 +350,7 @@ def draw_walk(
 
     Args:
         vis: A ``meshcat.Visualizer`` (on a server, or on a
-            :class:`~gaitplan.html_export.RecordingWindow`).
+            :class:`~gaitplan.viz.html_export.RecordingWindow`).
         walk: The walk.
         visual: The robot and its visuals (default: the paper's biped).
         speed_factor: Walk seconds per wall-clock second (1 = real time).
@@ -518,11 +518,11 @@ def show_walk(
     """Serve ``walk`` in meshcat; open :attr:`Viewer.url` in a browser, then ``stop()`` it.
 
     Args:
-        walk: The walk (:func:`gait_walk`, :func:`result_walk` or :func:`gaitplan.walk.walk`).
+        walk: The walk (:func:`gait_walk`, :func:`result_walk` or :func:`gaitplan.model.walk.walk`).
         visual: The robot and its visuals (default: the paper's biped).
         host: Address the web server listens on (127.0.0.1: this machine only).
         port: Web port; None takes the first free one from 7000 (see
-            :attr:`MeshcatServer.skipped <gaitplan.meshcat_server.MeshcatServer>`).
+            :attr:`MeshcatServer.skipped <gaitplan.viz.meshcat_server.MeshcatServer>`).
         speed_factor: Walk seconds per wall-clock second.
         loop: Repeat forever.
 
@@ -587,7 +587,7 @@ def _port(text: str) -> int:
 
 def configure_play_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the options of ``gaitplan play`` to ``parser``."""
-    from .methods import METHODS
+    from gaitplan.model.methods import METHODS
 
     parser.add_argument(
         "result", nargs="?", help="a saved result (.npz from evaluate --save or run_opt.py)"
@@ -688,7 +688,7 @@ def _play(args: argparse.Namespace, out) -> int:
     if getattr(args, "robot", None) is None:
         visual = RobotVisual.load()
     else:
-        from .robots import robot_description
+        from gaitplan.robot.descriptions import robot_description
 
         description = robot_description(args.robot)
         robot = description.load()

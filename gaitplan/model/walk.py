@@ -11,7 +11,7 @@ and the right one when k is odd, at (k S, -W/2); the other sole swings from
 middle of a DSP with the COM at x = S/2, y = 0 and the next starts there, and the
 lateral velocity is mirrored, position and velocity are continuous across steps.
 
-The sample grid of each step is :meth:`~gaitplan.pattern.StepPattern.sample_times`:
+The sample grid of each step is :meth:`~gaitplan.model.pattern.StepPattern.sample_times`:
 every phase boundary appears twice (left and right limits), and so does each join
 between two steps (the end of one, the start of the next).
 """
@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .exceptions import ParameterError
-from .pattern import StepPattern
-from .swing import swing_foot
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.pattern import StepPattern
+from gaitplan.model.swing import swing_foot
 
 #: Codes of :attr:`Walk.support`.
 LEFT, RIGHT = 0, 1
@@ -90,7 +90,7 @@ def walk(pattern: StepPattern, n_steps: int = 6, n_samples: int = 200) -> Walk:
     """The walk of ``n_steps`` steps of ``pattern`` (a single gait), sampled per step.
 
     Args:
-        pattern: A pattern built from one :class:`~gaitplan.params.GaitParams`.
+        pattern: A pattern built from one :class:`~gaitplan.model.params.GaitParams`.
         n_steps: Number of steps N >= 1.
         n_samples: Uniform samples per step (plus the phase boundaries), >= 2.
 

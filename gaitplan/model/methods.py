@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from .exceptions import ParameterError
-from .natural import Natural1Pattern, Natural2Pattern
-from .params import FootParams, GaitParams
-from .pattern import GaitBatch, StepPattern
-from .proposed import FixedZMPPattern, ProposedPattern
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.natural import Natural1Pattern, Natural2Pattern
+from gaitplan.model.params import FootParams, GaitParams
+from gaitplan.model.pattern import GaitBatch, StepPattern
+from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
 
-#: name -> pattern class; every class implements :class:`~gaitplan.pattern.StepPattern`.
+#: name -> pattern class; every class implements :class:`~gaitplan.model.pattern.StepPattern`.
 METHODS: dict[str, type[StepPattern]] = {
     cls.name: cls for cls in (ProposedPattern, FixedZMPPattern, Natural1Pattern, Natural2Pattern)
 }

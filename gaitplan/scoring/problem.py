@@ -28,8 +28,17 @@ from pathlib import Path
 
 import numpy as np
 
-from . import constraints as con
-from .energy import (
+from gaitplan.exceptions import ParameterError, ResultFileError, UnreachablePoseError
+from gaitplan.fileio import atomic_write
+from gaitplan.model.forces import com_force, support_share
+from gaitplan.model.methods import METHODS, make_pattern
+from gaitplan.model.params import GRAVITY, FootParams, GaitParams, Limits, MotorParams
+from gaitplan.model.pattern import GaitBatch
+from gaitplan.model.swing import swing_foot
+from gaitplan.robot.biped import Robot, load_paper_robot
+from gaitplan.robot.kinematics import leg_extension, leg_motion
+from gaitplan.scoring import constraints as con
+from gaitplan.scoring.energy import (
     COEFFICIENTS,
     integrate,
     joint_power,
@@ -38,15 +47,6 @@ from .energy import (
     step_energy,
     supply_power,
 )
-from .exceptions import ParameterError, ResultFileError, UnreachablePoseError
-from .fileio import atomic_write
-from .forces import com_force, support_share
-from .kinematics import leg_extension, leg_motion
-from .methods import METHODS, make_pattern
-from .params import GRAVITY, FootParams, GaitParams, Limits, MotorParams
-from .pattern import GaitBatch
-from .robot import Robot, load_paper_robot
-from .swing import swing_foot
 
 #: The four constraints, in the order of the paper (section II.2).
 CONSTRAINT_NAMES = ("geometry", "zmp", "friction", "yaw")
@@ -136,7 +136,7 @@ class ConstraintSummary:
     """One constraint of one candidate: whether it holds, its worst value and when."""
 
     ok: bool
-    worst: float  # in the constraint's unit (see gaitplan.constraints)
+    worst: float  # in the constraint's unit (see gaitplan.scoring.constraints)
     limit: float
     time: float  # [s], time of the worst sample
 
@@ -363,7 +363,7 @@ class Problem:
     """Everything fixed while (S, z_c) varies: robot, foot/AZR, limits, motors, options.
 
     Args:
-        robot: A loaded :class:`~gaitplan.robot.Robot` (default: the paper's biped).
+        robot: A loaded :class:`~gaitplan.robot.biped.Robot` (default: the paper's biped).
         foot: Sole half sizes and the ZMP allowance eta.
         limits: mu, Y_max and the leg margin of GC.
         motors: One motor for all joints or one per joint (robot joint order).

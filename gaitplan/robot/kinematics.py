@@ -26,7 +26,7 @@ paper's robot, Talos and Romeo; add aligned frames otherwise).
 
 Two paths compute the same maths:
 
-* ``method="reference"``: plain per-sample Pinocchio for any :class:`~gaitplan.robot.Robot`.
+* ``method="reference"``: plain per-sample Pinocchio for any :class:`~gaitplan.robot.biped.Robot`.
   Damped Newton on the 6-D log error of the sole pose, warm-started along the
   trajectory with a velocity predictor (q += qdot dt) and seeded knee-forward;
   converged to 1e-10 in position [m] and orientation [rad], else
@@ -83,8 +83,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ParameterError, UnreachablePoseError
-from .robot import Leg, Robot, revolute_axis
+from gaitplan.exceptions import ParameterError, UnreachablePoseError
+from gaitplan.robot.biped import Leg, Robot, revolute_axis
 
 #: Methods of :func:`leg_motion`.
 METHODS = ("fast", "reference", "auto", "numerical")

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .evaluate import CONSTRAINT_NAMES
-from .optimize import FeasibilityMap, Optimum
+from gaitplan.scoring.problem import CONSTRAINT_NAMES
+from gaitplan.search.optimizer import FeasibilityMap, Optimum
 
 _CUT_COLOURS = {
     "geometry": "#c9c9c9",

@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .evaluate import Problem
-from .exceptions import ResultFileError
-from .optimize import Bounds, Optimum, default_bounds, feasibility_map, sweep
-from .progress import ProgressBar
+from gaitplan.exceptions import ResultFileError
+from gaitplan.progress import ProgressBar
+from gaitplan.scoring.problem import Problem
+from gaitplan.search.optimizer import Bounds, Optimum, default_bounds, feasibility_map, sweep
 
 #: Columns of the main job's table (CSV and JSON keys).
 TABLE_COLUMNS = (
@@ -192,7 +192,7 @@ def run_speed_sweep(
         )
         (staging / "settings.json").write_text(json.dumps(settings(problem, bounds), indent=2))
         if plots:
-            from .plots import plot_feasibility, plot_sweep
+            from gaitplan.viz.plots import plot_feasibility, plot_sweep
 
             plot_sweep(optima, staging / "fig6_optimum_vs_speed.png")
             map_opt = next((o for o in optima if math.isclose(o.speed, MAP_SPEED)), None)
