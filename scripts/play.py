@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import sys
 
-from gaitplan.viz.viewer import play_main
+from gaitplan.cli.play import play_main
 
 if __name__ == "__main__":
     sys.exit(play_main())

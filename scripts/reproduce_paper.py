@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitplan.cli import positive_int
+from gaitplan.cli.types import positive_int
 from gaitplan.exceptions import GaitplanError, ResultFileError
 from gaitplan.progress import ProgressBar
 from gaitplan.scoring.problem import CONSTRAINT_NAMES, Problem

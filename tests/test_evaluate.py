@@ -161,9 +161,7 @@ def test_evaluate_shortcut_equals_problem_evaluate(paper_robot):
     """gaitplan.evaluate(...) is Problem(...).evaluate(...) with the same options."""
     import gaitplan
 
-    a = gaitplan.evaluate(
-        0.5, 0.3, 0.6, robot=paper_robot, eta=0.3, force_convention="as_printed"
-    )
+    a = gaitplan.evaluate(0.5, 0.3, 0.6, robot=paper_robot, eta=0.3, force_convention="as_printed")
     p = Problem(
         paper_robot, foot=FootParams(eta=0.3), options=ModelOptions(force_convention="as_printed")
     )

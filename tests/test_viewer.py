@@ -17,6 +17,7 @@ import psutil
 import pytest
 import umsgpack
 
+from gaitplan.cli.play import play_main
 from gaitplan.exceptions import ResultFileError, ViewerError
 from gaitplan.model.params import FootParams, GaitParams
 from gaitplan.viz.html_export import RecordingWindow
@@ -27,7 +28,6 @@ from gaitplan.viz.viewer import (
     draw_walk,
     export_html,
     gait_walk,
-    play_main,
     show_walk,
 )
 
@@ -401,10 +401,11 @@ def test_play_from_gait_options_uses_the_robots_stance_width():
     """Without a result file, the walk's feet are placed at the robot's own stance width."""
     import argparse
 
+    from gaitplan.cli.play import _walk_from_args
     from gaitplan.model.params import BipedParams
     from gaitplan.robot.biped import Robot
     from gaitplan.robot.urdf import paper_biped_urdf
-    from gaitplan.viz.viewer import RobotVisual, _walk_from_args
+    from gaitplan.viz.viewer import RobotVisual
 
     xml = paper_biped_urdf(BipedParams(hip_width=0.2))
     visual = RobotVisual.load(Robot.from_urdf(xml), urdf=xml)

@@ -1,0 +1,250 @@
+"""What the subcommands share: the model options, output options, the search box, the parser."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from gaitplan.cli.types import (
+    fraction,
+    non_negative_float,
+    open_interval_fraction,
+    positive_float,
+    positive_int,
+)
+from gaitplan.exceptions import GaitplanError
+
+EXIT_ERROR = 2
+
+
+def add_model_arguments(p: argparse.ArgumentParser) -> None:
+    """Options that choose the pattern, the model readings and the limits."""
+    from gaitplan.model.methods import METHODS
+    from gaitplan.model.params import FootParams, Limits, MotorParams
+    from gaitplan.scoring.problem import COEFFICIENTS, FORCE_CONVENTIONS, KINEMATICS
+
+    foot, lim, mot = FootParams(), Limits(), MotorParams()
+    g = p.add_argument_group("pattern and model")
+    g.add_argument(
+        "--robot",
+        default=None,
+        metavar="NAME|FILE.toml",
+        help="the biped: a built-in name (see 'gaitplan robots') or a TOML description "
+        "(default: the paper's)",
+    )
+    g.add_argument(
+        "--eta",
+        type=fraction,
+        default=foot.eta,
+        metavar="E",
+        help=f"ZMP allowance factor in [0, 1) (default {foot.eta:g})",
+    )
+    g.add_argument(
+        "--method",
+        choices=tuple(METHODS),
+        default="proposed",
+        help="COM/ZMP pattern (default proposed)",
+    )
+    g.add_argument(
+        "--force-convention",
+        choices=FORCE_CONVENTIONS,
+        default="physical",
+        help="leg force F = m(xdd, ydd, g) (physical) or the paper's printed "
+        "m(g - rdd) (as_printed) (default physical)",
+    )
+    g.add_argument(
+        "--coefficients",
+        choices=COEFFICIENTS,
+        default="consistent",
+        help="energy coefficients derived from the motor model (consistent) or "
+        "as printed in the paper's eq. 9 (default consistent)",
+    )
+    g.add_argument(
+        "--no-regeneration",
+        dest="regeneration",
+        action="store_false",
+        help="negative joint power counts as zero (drives cannot regenerate)",
+    )
+    g.add_argument(
+        "--viscous-friction",
+        type=non_negative_float,
+        default=None,
+        metavar="FV",
+        help=f"motor viscous friction F_v [N m s/rad] of every joint (default: the robot's, "
+        f"{mot.F_v:g} for the paper's)",
+    )
+    g.add_argument(
+        "--leg-margin",
+        type=fraction,
+        default=lim.leg_margin,
+        metavar="M",
+        help=f"GC: |hip - ankle| <= (1 - M) leg length (default {lim.leg_margin:g})",
+    )
+    g.add_argument(
+        "--mu",
+        type=positive_float,
+        default=lim.mu,
+        help=f"friction coefficient (default {lim.mu:g})",
+    )
+    g.add_argument(
+        "--yaw-max",
+        type=positive_float,
+        default=lim.yaw_max,
+        metavar="Y",
+        help=f"yaw moment limit [N m] (default {lim.yaw_max:g})",
+    )
+    g.add_argument(
+        "--step-width",
+        type=non_negative_float,
+        default=None,
+        metavar="W",
+        help="step width W [m] (default: the robot's stance width, 0.12 for the paper's)",
+    )
+    g.add_argument(
+        "--clearance",
+        type=non_negative_float,
+        default=0.03,
+        metavar="C",
+        help="swing foot clearance C [m] (default 0.03)",
+    )
+    g.add_argument(
+        "--dsp-ratio",
+        type=open_interval_fraction,
+        default=0.2,
+        metavar="R",
+        help="double-support share of the step (default 0.2)",
+    )
+    g.add_argument(
+        "--samples",
+        type=positive_int,
+        default=64,
+        metavar="N",
+        help="uniform time samples per step, phase boundaries added (default 64)",
+    )
+    g.add_argument(
+        "--kinematics",
+        choices=KINEMATICS,
+        default="fast",
+        help="closed-form fast path or per-sample Pinocchio reference",
+    )
+
+
+def problem_from_args(args: argparse.Namespace):
+    """The :class:`~gaitplan.scoring.problem.Problem` that the model options describe."""
+    import dataclasses
+
+    from gaitplan.model.params import Limits
+    from gaitplan.robot.descriptions import robot_description
+    from gaitplan.scoring.problem import ModelOptions
+
+    options = ModelOptions(
+        method=args.method,
+        force_convention=args.force_convention,
+        coefficients=args.coefficients,
+        regeneration=args.regeneration,
+        n_samples=args.samples,
+        kinematics=args.kinematics,
+    )
+    description = robot_description(args.robot or "paper")
+    robot = description.load()
+    leg_joints = {j for leg in robot.legs.values() for j in leg.joint_names}
+    motors = description.joint_motors(tuple(j for j in robot.joint_names if j in leg_joints))
+    if args.viscous_friction is not None:
+        motors = [dataclasses.replace(m, F_v=args.viscous_friction) for m in motors]
+    return description.problem(
+        robot,
+        eta=args.eta,
+        limits=Limits(mu=args.mu, yaw_max=args.yaw_max, leg_margin=args.leg_margin),
+        motors=motors,
+        options=options,
+        step_width=args.step_width,
+        clearance=args.clearance,
+        dsp_ratio=args.dsp_ratio,
+    )
+
+
+def check_outputs(*paths: str | None) -> None:
+    """Fail before any work when an output file's folder does not exist or is not writable."""
+    import os
+    from pathlib import Path
+
+    from gaitplan.exceptions import ResultFileError
+
+    for path in paths:
+        if path is None:
+            continue
+        folder = Path(path).parent if str(Path(path).parent) else Path(".")
+        if not folder.is_dir():
+            raise ResultFileError(path, f"folder {folder} does not exist")
+        if not os.access(folder, os.W_OK):
+            raise ResultFileError(path, f"folder {folder} is not writable")
+
+
+def emit_json(obj: dict) -> None:
+    import json
+
+    sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def add_speed_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--speed", type=positive_float, required=True, metavar="V", help="mean forward speed [m/s]"
+    )
+
+
+def add_output_arguments(p: argparse.ArgumentParser, what: str) -> None:
+    o = p.add_argument_group("output")
+    o.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    o.add_argument("--save", metavar="FILE.npz", help=f"save {what} (lossless .npz)")
+    o.add_argument("--csv", metavar="FILE", help=f"write {what}, sampled, as CSV")
+
+
+def add_bounds_arguments(p: argparse.ArgumentParser) -> None:
+    from gaitplan.search.optimizer import Bounds
+
+    b = Bounds()
+    g = p.add_argument_group(
+        "search box (defaults: the paper's box, scaled to another robot's reach)"
+    )
+    for flag, default, metavar, what in (
+        ("--s-min", b.step_length[0], "S", "smallest step length"),
+        ("--s-max", b.step_length[1], "S", "largest step length"),
+        ("--z-min", b.com_height[0], "Z", "lowest COM height"),
+        ("--z-max", b.com_height[1], "Z", "highest COM height"),
+    ):
+        g.add_argument(
+            flag,
+            type=positive_float,
+            default=None,
+            metavar=metavar,
+            help=f"{what} [m] (default {default:g} for the paper's robot)",
+        )
+
+
+def bounds_from_args(args: argparse.Namespace, problem):
+    """The search box: the options given, the rest from the robot's default box."""
+    from gaitplan.search.optimizer import Bounds, default_bounds
+
+    d = default_bounds(problem)
+    pick = [v if v is not None else dv for v, dv in zip(
+        (args.s_min, args.s_max, args.z_min, args.z_max), (*d.step_length, *d.com_height),
+        strict=True,
+    )]  # fmt: skip
+    return Bounds((pick[0], pick[1]), (pick[2], pick[3]))
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line on stderr and exit status 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_ERROR, f"{self.prog}: error: {message}\n")
+
+
+def dispatch(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except GaitplanError as exc:
+        print(f"gaitplan: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR

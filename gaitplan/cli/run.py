@@ -1,0 +1,112 @@
+"""``gaitplan run`` and ``scripts/run_opt.py``: the main job."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+
+from gaitplan.cli.common import (
+    Parser,
+    add_bounds_arguments,
+    add_model_arguments,
+    bounds_from_args,
+    dispatch,
+    emit_json,
+    problem_from_args,
+)
+from gaitplan.cli.types import positive_int, speed_list
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("run", help=_RUN_HELP, description=_RUN_DESCRIPTION)
+    configure_run_parser(p)
+
+
+_RUN_HELP = "the main job: optimal gait at every speed, table, trajectories and plots"
+
+
+_RUN_DESCRIPTION = (
+    "Optimise (S, z_c) at each speed (default 0.1 to 2.0 m/s by 0.1), print the table and "
+    "write it (CSV, JSON), the optimal step of each speed (.npz) and the plots of the "
+    "paper's Figs. 5 and 6 to the output folder."
+)
+
+
+def configure_run_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The main job's options (``gaitplan run`` and ``scripts/run_opt.py``)."""
+    from gaitplan.search.main_job import default_speeds
+
+    p.add_argument(
+        "--speeds",
+        type=speed_list,
+        default=default_speeds(),
+        metavar="LIST",
+        help="speeds [m/s]: 0.4, 0.2,0.4,1.0 or START:STOP:STEP (default 0.1:2.0:0.1)",
+    )
+    p.add_argument(
+        "--out", default="results", metavar="DIR", help="output folder (default results)"
+    )
+    p.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: the number of cores)",
+    )
+    p.add_argument("--no-plots", dest="plots", action="store_false", help="skip the PNG plots")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the table as JSON on stdout")
+    add_model_arguments(p)
+    add_bounds_arguments(p)
+    p.set_defaults(handler=_run_run)
+    return p
+
+
+def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int:
+    """The main job as a program of its own (``python scripts/run_opt.py``)."""
+    parser = configure_run_parser(Parser(prog=prog, description=_RUN_DESCRIPTION))
+    return dispatch(parser, argv)
+
+
+def _run_run(args: argparse.Namespace) -> int:
+    import shutil
+
+    from gaitplan.search.main_job import (
+        format_table,
+        make_executor,
+        prepare_out_dir,
+        run_speed_sweep,
+        table_rows,
+    )
+
+    # An unwritable output folder fails here, before any work, leaving nothing behind.
+    _, staging = prepare_out_dir(args.out)
+    shutil.rmtree(staging, ignore_errors=True)
+    problem = problem_from_args(args)
+    bounds = bounds_from_args(args, problem)
+    executor = make_executor(min(args.workers or _cpu_count(), len(args.speeds)))
+    try:
+        out = run_speed_sweep(
+            problem,
+            args.speeds,
+            args.out,
+            bounds=bounds,
+            executor=executor,
+            progress=not args.quiet,
+            plots=args.plots,
+        )
+    finally:
+        if executor is not None:
+            executor.shutdown(cancel_futures=True)
+    if args.json:
+        emit_json({"table": table_rows(out.optima), "out_dir": str(out.out_dir)})
+    else:
+        print(format_table(out.optima))
+        print(f"wrote {len(out.files)} files to {out.out_dir}/")
+    return 0
+
+
+def _cpu_count() -> int:
+    import os
+
+    return os.cpu_count() or 1
