@@ -45,8 +45,8 @@ from gaitplan.search.optimizer import (
     Optimum,
     feasibility_map,
     optimize,
-    sweep,
 )
+from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, make_executor, run_jobs
 
 __version__ = "0.1.0"
 
@@ -57,6 +57,7 @@ __all__ = [
     "Bounds",
     "EvalResult",
     "FeasibilityMap",
+    "FeasibilityMapJob",
     "FixedZMPPattern",
     "FootParams",
     "GaitBatch",
@@ -69,6 +70,7 @@ __all__ = [
     "Natural1Pattern",
     "Natural2Pattern",
     "NaturalZMPPattern",
+    "OptimizeJob",
     "Optimum",
     "ParameterError",
     "PowerCoefficients",
@@ -86,11 +88,12 @@ __all__ = [
     "evaluate",
     "feasibility_map",
     "load_paper_robot",
+    "make_executor",
     "make_pattern",
     "optimize",
     "paper_biped_urdf",
     "power_coefficients",
-    "sweep",
+    "run_jobs",
     "walk",
     "write_urdf",
 ]

@@ -6,9 +6,39 @@ included) can report the problem without parsing the message.
 
 from __future__ import annotations
 
+import functools
+
+
+def _rebuild(cls: type, args: tuple, kwargs: dict) -> GaitplanError:
+    return cls(*args, **kwargs)
+
 
 class GaitplanError(Exception):
-    """Base class of every error gaitplan raises on purpose."""
+    """Base class of every error gaitplan raises on purpose.
+
+    Every subclass pickles with the arguments it was made with (its
+    ``__init__`` is wrapped to record them), so that an error raised in a
+    worker process comes back to the parent as itself, not as a broken pool.
+    """
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        init = cls.__dict__.get("__init__")
+        if init is None:
+            return
+
+        @functools.wraps(init)
+        def recording_init(self, *args, **kw):
+            # the most derived __init__ runs first and records; super().__init__ calls do not
+            if "_init_args" not in self.__dict__:
+                self._init_args = (args, kw)
+            init(self, *args, **kw)
+
+        cls.__init__ = recording_init
+
+    def __reduce__(self):
+        args, kwargs = self.__dict__.get("_init_args", (self.args, {}))
+        return (_rebuild, (type(self), tuple(args), dict(kwargs)))
 
 
 class ParameterError(GaitplanError, ValueError):

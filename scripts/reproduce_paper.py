@@ -22,7 +22,6 @@ import json
 import math
 import os
 import shlex
-import shutil
 import sys
 import time
 from dataclasses import asdict
@@ -32,9 +31,12 @@ import numpy as np
 
 from gaitplan.cli.types import positive_int
 from gaitplan.exceptions import GaitplanError, ResultFileError
+from gaitplan.fileio import write_text_atomic
 from gaitplan.progress import ProgressBar
+from gaitplan.result_folder import ResultFolder
 from gaitplan.scoring.problem import CONSTRAINT_NAMES, Problem
-from gaitplan.search.main_job import commit_out_dir, make_executor, prepare_out_dir, settings
+from gaitplan.search.main_job import settings
+from gaitplan.search.runner import make_executor
 from gaitplan.studies import paper as st
 
 FORMAT = "gaitplan.reproduction/1"
@@ -73,24 +75,19 @@ def main(argv: list[str] | None = None) -> int:
     doc = Path(args.doc)
     try:
         _check_doc(doc)
-        out, staging = prepare_out_dir(args.out)
+        folder = ResultFolder(args.out)
     except GaitplanError as exc:
         print(f"reproduce_paper: {exc}", file=sys.stderr)
         return 2
     try:
-        run(args, out, staging, doc, argv)
-        commit_out_dir(staging, out)
-        text = render_report(json.loads((out / "summary.json").read_text()))
-        tmp = doc.with_name(f".{doc.name}.tmp")
-        tmp.write_text(text)
-        os.replace(tmp, doc)
+        with folder:
+            run(args, folder.out, folder.staging, doc, argv)
+            folder.commit()
+        text = render_report(json.loads((folder.out / "summary.json").read_text()))
+        write_text_atomic(doc, text)
     except GaitplanError as exc:
-        shutil.rmtree(staging, ignore_errors=True)
         print(f"reproduce_paper: {exc}", file=sys.stderr)
         return 2
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
     return 0
 
 
@@ -120,7 +117,7 @@ def run(args, out: Path, staging: Path, doc: Path, argv: list[str]) -> dict:
             jobs[key] = spec
     workers = args.workers if args.workers is not None else (os.cpu_count() or 1)
     bar = ProgressBar(len(jobs), "reproducing", enabled=not args.no_progress)
-    executor = make_executor(workers)
+    executor = make_executor("processes", workers)
     try:
         results = st.run_jobs(jobs, executor, progress=lambda d, n: bar.update(d, "optima"))
     finally:

@@ -1,12 +1,11 @@
 """The (S, z_c) optimiser and speed sweeps."""
 
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
 
 from gaitplan.scoring.problem import Problem
-from gaitplan.search.optimizer import Bounds, default_bounds, optimize, sweep
+from gaitplan.search.optimizer import Bounds, default_bounds, optimize
 
 
 @pytest.fixture(scope="module")
@@ -67,21 +66,6 @@ def test_infeasible_everywhere_is_a_result_not_an_exception(problem):
     assert not opt.feasible
     assert np.isnan(opt.msr)
     assert "feasible" in opt.message
-
-
-def test_sweep_results_do_not_depend_on_the_executor(problem):
-    """A sweep gives identical optima serially and through a thread pool."""
-    speeds = [0.3, 0.9]
-    serial = sweep(problem, speeds, grid_shape=(12, 8), keep_result=False)
-    with ThreadPoolExecutor(2) as ex:
-        pooled = sweep(problem, speeds, executor=ex, grid_shape=(12, 8), keep_result=False)
-    for a, b in zip(serial, pooled, strict=True):
-        assert (a.step_length, a.com_height, a.msr, a.binding) == (
-            b.step_length,
-            b.com_height,
-            b.msr,
-            b.binding,
-        )
 
 
 def test_interior_optimum_beats_a_fine_grid_around_it(paper_robot):

@@ -242,9 +242,16 @@ class Parser(argparse.ArgumentParser):
 
 
 def dispatch(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
-    args = parser.parse_args(argv)
+    """Parse and run; a GaitplanError is one line and exit 2, Ctrl-C or SIGTERM one line and
+    128 + the signal number (130, 143)."""
+    from gaitplan.interrupts import exit_status
+
     try:
+        args = parser.parse_args(argv)
         return int(args.handler(args))
     except GaitplanError as exc:
         print(f"gaitplan: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
+    except KeyboardInterrupt as exc:
+        print(f"gaitplan: interrupted ({exc or 'SIGINT'})", file=sys.stderr)
+        return exit_status(exc)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from collections.abc import Sequence
 
 from gaitplan.cli.common import (
@@ -69,44 +70,39 @@ def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int
 
 
 def _run_run(args: argparse.Namespace) -> int:
-    import shutil
+    import shlex
+    import sys
 
-    from gaitplan.search.main_job import (
-        format_table,
-        make_executor,
-        prepare_out_dir,
-        run_speed_sweep,
-        table_rows,
-    )
+    from gaitplan.interrupts import signals_raise
+    from gaitplan.result_folder import ResultFolder
+    from gaitplan.search.main_job import format_table, run_speed_sweep, table_rows
+    from gaitplan.search.runner import make_executor, stop_executor
 
-    # An unwritable output folder fails here, before any work, leaving nothing behind.
-    _, staging = prepare_out_dir(args.out)
-    shutil.rmtree(staging, ignore_errors=True)
-    problem = problem_from_args(args)
-    bounds = bounds_from_args(args, problem)
-    executor = make_executor(min(args.workers or _cpu_count(), len(args.speeds)))
-    try:
-        out = run_speed_sweep(
-            problem,
-            args.speeds,
-            args.out,
-            bounds=bounds,
-            executor=executor,
-            progress=not args.quiet,
-            plots=args.plots,
-        )
-    finally:
-        if executor is not None:
-            executor.shutdown(cancel_futures=True)
+    # An unusable output folder is refused here, before any work, leaving nothing behind.
+    with signals_raise(), ResultFolder(args.out) as folder:
+        problem = problem_from_args(args)
+        bounds = bounds_from_args(args, problem)
+        workers = min(args.workers or (os.cpu_count() or 1), len(args.speeds) + 1)
+        executor = make_executor("processes", workers, problems=[problem])
+        ok = False
+        try:
+            out = run_speed_sweep(
+                problem,
+                args.speeds,
+                args.out,
+                bounds=bounds,
+                executor=executor,
+                progress=not args.quiet,
+                plots=args.plots,
+                folder=folder,
+                command=shlex.join(sys.argv),
+            )
+            ok = True
+        finally:
+            stop_executor(executor, interrupted=not ok)
     if args.json:
         emit_json({"table": table_rows(out.optima), "out_dir": str(out.out_dir)})
     else:
         print(format_table(out.optima))
         print(f"wrote {len(out.files)} files to {out.out_dir}/")
     return 0
-
-
-def _cpu_count() -> int:
-    import os
-
-    return os.cpu_count() or 1

@@ -1,9 +1,10 @@
 """The main job: optimal (S, z_c) at each speed, its table, trajectories and plots.
 
-``scripts/run_opt.py`` and ``gaitplan run`` call :func:`run_speed_sweep`.
-All outputs are first written to a temporary folder beside the output folder
-and moved into it only when everything succeeded, so a failed run leaves no
-half-written files behind.
+``scripts/run_opt.py`` and ``gaitplan run`` call :func:`run_speed_sweep`. The
+optima and the Fig. 5 map are jobs of the sweep runner
+(:mod:`gaitplan.search.runner`); the outputs are written into a
+:class:`~gaitplan.result_folder.ResultFolder`, so that the output folder
+always holds one whole run (docs/model.md, "Sweeps and result folders").
 """
 
 from __future__ import annotations
@@ -12,19 +13,19 @@ import csv
 import json
 import math
 import os
-import shutil
-import tempfile
-from collections.abc import Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from gaitplan.exceptions import ResultFileError
+from gaitplan.exceptions import ParameterError, ResultFileError
 from gaitplan.progress import ProgressBar
+from gaitplan.result_folder import ResultFolder, checkpoint
 from gaitplan.scoring.problem import Problem
-from gaitplan.search.optimizer import Bounds, Optimum, default_bounds, feasibility_map, sweep
+from gaitplan.search.optimizer import Bounds, FeasibilityMap, Optimum, default_bounds
+from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, run_jobs
 
 #: Columns of the main job's table (CSV and JSON keys).
 TABLE_COLUMNS = (
@@ -55,40 +56,16 @@ class SweepOutput:
     files: list[Path]
 
 
-def prepare_out_dir(out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
-    """Check that ``out_dir`` can be written; returns (out_dir, a fresh staging folder).
+def speed_label(speed: float) -> str:
+    """The speed as it appears in file names: 2 decimals, more only where needed [m/s].
 
-    Raises:
-        ResultFileError: the folder or its parent cannot be created or written.
+    0.4 -> "0.40", 0.401 -> "0.401", 1.25 -> "1.25"; distinct speeds (to 1e-10 m/s)
+    get distinct labels.
     """
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ResultFileError(out, "exists and is not a folder")
-    parent = out.parent if str(out.parent) else Path(".")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=parent))
-    except OSError as exc:
-        raise ResultFileError(out, f"cannot write there ({exc.strerror})") from None
-    return out, staging
-
-
-def commit_out_dir(staging: Path, out: Path) -> list[Path]:
-    """Move every staged file into ``out`` (created if needed); remove the staging folder."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        moved = []
-        for src in sorted(staging.rglob("*")):
-            if src.is_file():
-                dst = out / src.relative_to(staging)
-                dst.parent.mkdir(parents=True, exist_ok=True)
-                os.replace(src, dst)
-                moved.append(dst)
-    except OSError as exc:
-        raise ResultFileError(out, f"cannot write there ({exc.strerror})") from None
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-    return moved
+    for digits in range(2, 11):
+        if abs(round(speed, digits) - speed) < 1e-12:
+            return f"{speed:.{digits}f}"
+    return f"{speed:.10f}"
 
 
 def table_rows(optima: Sequence[Optimum]) -> list[dict]:
@@ -125,21 +102,15 @@ def format_table(optima: Sequence[Optimum]) -> str:
     lines = [head, "-" * len(head)]
     for o in optima:
         if not o.feasible:
-            lines.append(f"{o.speed:8.2f} {'-':>8} {'-':>9} {'-':>7} {'-':>8}  infeasible")
+            lines.append(
+                f"{speed_label(o.speed):>8} {'-':>8} {'-':>9} {'-':>7} {'-':>8}  infeasible"
+            )
             continue
         lines.append(
-            f"{o.speed:8.2f} {o.step_length:8.3f} {o.com_height:9.3f} {o.period:7.3f} "
+            f"{speed_label(o.speed):>8} {o.step_length:8.3f} {o.com_height:9.3f} {o.period:7.3f} "
             f"{o.msr:8.4f}  {', '.join(o.binding) or '(interior)'}"
         )
     return "\n".join(lines)
-
-
-def make_executor(workers: int | None) -> Executor | None:
-    """A process pool of ``workers`` (default: the number of cores); None for 1 worker."""
-    n = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n <= 1:
-        return None
-    return ProcessPoolExecutor(max_workers=n)
 
 
 def run_speed_sweep(
@@ -151,57 +122,115 @@ def run_speed_sweep(
     progress: bool = True,
     map_shape: tuple[int, int] = (48, 32),
     plots: bool = True,
+    folder: ResultFolder | None = None,
+    command: str = "",
 ) -> SweepOutput:
     """Optimise at each speed and write the table, trajectories and plots.
 
-    Writes, into ``out_dir``: ``optimal_gaits.csv`` / ``.json`` (the table),
-    ``trajectories/V<speed>.npz`` (the optimal step of each feasible speed),
-    ``fig6_optimum_vs_speed.png`` and ``fig5_feasibility_V0.40.png`` (with
-    ``feasibility_V0.40.npz``, the map's data).
+    Writes, into ``out_dir`` (replacing its previous run as a whole):
+    ``optimal_gaits.csv`` / ``.json`` (the table), ``trajectories/V<speed>.npz``
+    (the optimal step of each feasible speed, named by :func:`speed_label`),
+    ``feasibility_V0.40.npz`` (the Fig. 5 map's data), ``settings.json``,
+    ``manifest.json`` and, with ``plots``, ``fig6_optimum_vs_speed.png`` and
+    ``fig5_feasibility_V0.40.png``.
+
+    Args:
+        folder: An already opened result folder for ``out_dir`` (the CLI opens it
+            before building the problem, to refuse a bad folder before any work).
+        command: The command line, for the manifest.
+
+    Raises:
+        ParameterError: an empty speed list, or two speeds with the same file label.
+        ResultFileError: the folder cannot be written (nothing of the run is then left).
     """
-    out, staging = prepare_out_dir(out_dir)
+    speeds = [float(v) for v in speeds]
+    if not speeds:
+        raise ParameterError("speeds", speeds, "at least one speed")
+    labels = [speed_label(v) for v in speeds]
+    if len(set(labels)) != len(labels):
+        dup = sorted({x for x in labels if labels.count(x) > 1})
+        raise ParameterError("speeds", speeds, f"distinct speeds (repeated: {', '.join(dup)})")
+    bounds = bounds or default_bounds(problem)
+    jobs: list = [FeasibilityMapJob.on_box("main", MAP_SPEED, bounds, map_shape)]
+    jobs += [OptimizeJob("main", v, bounds=bounds) for v in speeds]
+    folder = folder or ResultFolder(out_dir)
+    with folder:
+        bar = ProgressBar(len(speeds), "optimising", enabled=progress)
+        n_optima = 0
+
+        def tick(n_done: int, _total: int, job, result) -> None:
+            nonlocal n_optima
+            if isinstance(job, OptimizeJob):  # the bar counts speeds; the map runs first
+                n_optima += 1
+                note = f"V = {speed_label(job.speed)} m/s" + (
+                    "" if result.feasible else " infeasible"
+                )
+                bar.update(n_optima, note)
+            checkpoint(f"job:{n_done}")
+
+        grid, *optima = run_jobs(jobs, {"main": problem}, executor, progress=tick)
+        _write_outputs(folder, problem, bounds, grid, optima, labels, plots)
+        files = folder.commit(command)
+    return SweepOutput(optima=optima, out_dir=folder.out, files=files)
+
+
+def _write_outputs(
+    folder: ResultFolder,
+    problem: Problem,
+    bounds: Bounds,
+    grid: FeasibilityMap,
+    optima: list[Optimum],
+    labels: list[str],
+    plots: bool,
+) -> None:
+    stage = folder.staging
+    staged_write(folder, "the table", lambda: write_table(optima, stage))
+    (stage / "trajectories").mkdir()
+    for o, label in zip(optima, labels, strict=True):
+        if o.result is not None:
+            path = stage / "trajectories" / f"V{label}.npz"
+            staged_write(folder, f"trajectories/{path.name}", lambda o=o, p=path: o.result.save(p))
+    staged_write(folder, "the map", lambda: _save_map(grid, folder.run_id, stage))
+    record = {"run_id": folder.run_id, **settings(problem, bounds)}
+    text = json.dumps(record, indent=2) + "\n"
+    staged_write(folder, "settings.json", lambda: (stage / "settings.json").write_text(text))
+    if not plots:
+        return
+    from gaitplan.viz.plots import plot_feasibility, plot_sweep
+
+    map_opt = next((o for o in optima if math.isclose(o.speed, MAP_SPEED)), None)
+    fig6 = stage / "fig6_optimum_vs_speed.png"
+    fig5 = stage / f"fig5_feasibility_V{MAP_SPEED:.2f}.png"
+    staged_write(folder, fig6.name, lambda: plot_sweep(optima, fig6))
+    staged_write(folder, fig5.name, lambda: plot_feasibility(grid, fig5, map_opt))
+
+
+def staged_write(folder: ResultFolder, what: str, write: Callable[[], object]) -> None:
+    """Run one write into the staging folder; an OSError becomes a one-line ResultFileError.
+
+    The error names the output folder and ``what`` was being written (the staging
+    folder is removed when the error leaves the ``with folder`` block).
+    """
     try:
-        bar = ProgressBar(len(speeds) + 1, "optimising", enabled=progress)
+        write()
+    except ResultFileError as exc:
+        raise ResultFileError(folder.out, f"cannot write {what} ({exc.reason})") from None
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise ResultFileError(folder.out, f"cannot write {what} ({reason})") from None
+    checkpoint(f"wrote:{what}")
 
-        def tick(done: int, total: int, opt: Optimum) -> None:
-            note = f"V = {opt.speed:.2f} m/s" + ("" if opt.feasible else " infeasible")
-            bar.update(done, note)
 
-        optima = sweep(problem, speeds, executor=executor, progress=tick, bounds=bounds)
-        bounds = bounds or default_bounds(problem)
-        grid = feasibility_map(
-            problem,
-            MAP_SPEED,
-            np.linspace(*bounds.step_length, map_shape[0]),
-            np.linspace(*bounds.com_height, map_shape[1]),
-        )
-        bar.update(len(speeds) + 1, f"map at V = {MAP_SPEED} m/s")
-        write_table(optima, staging)
-        traj = staging / "trajectories"
-        traj.mkdir()
-        for o in optima:
-            if o.result is not None:
-                o.result.save(traj / f"V{o.speed:.2f}.npz")
-        np.savez(
-            staging / f"feasibility_V{MAP_SPEED:.2f}.npz",
-            step_length=grid.step_length,
-            com_height=grid.com_height,
-            msr=grid.msr,
-            feasible=grid.feasible,
-            **{f"ok_{n}": v for n, v in grid.ok.items()},
-        )
-        (staging / "settings.json").write_text(json.dumps(settings(problem, bounds), indent=2))
-        if plots:
-            from gaitplan.viz.plots import plot_feasibility, plot_sweep
-
-            plot_sweep(optima, staging / "fig6_optimum_vs_speed.png")
-            map_opt = next((o for o in optima if math.isclose(o.speed, MAP_SPEED)), None)
-            plot_feasibility(grid, staging / f"fig5_feasibility_V{MAP_SPEED:.2f}.png", map_opt)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    files = commit_out_dir(staging, out)
-    return SweepOutput(optima=optima, out_dir=out, files=files)
+def _save_map(grid: FeasibilityMap, run_id: str, stage: Path) -> None:
+    np.savez(
+        stage / f"feasibility_V{MAP_SPEED:.2f}.npz",
+        run_id=np.array(run_id),
+        step_length=grid.step_length,
+        com_height=grid.com_height,
+        msr=grid.msr,
+        feasible=grid.feasible,
+        **{f"ok_{n}": v for n, v in grid.ok.items()},
+    )
 
 
 def settings(problem: Problem, bounds: Bounds) -> dict:

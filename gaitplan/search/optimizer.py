@@ -24,8 +24,7 @@ a bound) binds when a small move that would lower J is stopped by it.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Executor
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -506,40 +505,3 @@ def _binding(
 
 
 _BINDING_ORDER = [*CONSTRAINT_NAMES, "S_lower", "S_upper", "z_c_lower", "z_c_upper"]
-
-
-def sweep(
-    problem: Problem,
-    speeds: Iterable[float],
-    executor: Executor | None = None,
-    progress: Callable[[int, int, Optimum], None] | None = None,
-    **kwargs,
-) -> list[Optimum]:
-    """Optimise at each speed, through ``executor`` when given (results do not depend on it).
-
-    Args:
-        problem: Shared by every speed (pickled to worker processes).
-        speeds: V values [m/s].
-        executor: Any :class:`concurrent.futures.Executor`; None runs in this process.
-        progress: Called as progress(done, total, optimum) as results arrive, in order.
-        **kwargs: Passed to :func:`optimize`.
-    """
-    speeds = [float(v) for v in speeds]
-    for v in speeds:
-        if not (math.isfinite(v) and v > 0):
-            raise ParameterError("speed", v, "> 0")
-    if executor is None:
-        results_iter = (optimize(problem, v, **kwargs) for v in speeds)
-    else:
-        results_iter = executor.map(_optimize_task, [(problem, v, kwargs) for v in speeds])
-    out = []
-    for i, opt in enumerate(results_iter):
-        out.append(opt)
-        if progress is not None:
-            progress(i + 1, len(speeds), opt)
-    return out
-
-
-def _optimize_task(args: tuple[Problem, float, dict]) -> Optimum:
-    problem, speed, kwargs = args
-    return optimize(problem, speed, **kwargs)
