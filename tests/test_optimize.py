@@ -1,6 +1,5 @@
 """The (S, z_c) optimiser and speed sweeps."""
 
-
 import numpy as np
 import pytest
 
