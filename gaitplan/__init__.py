@@ -29,7 +29,6 @@ from gaitplan.model.pattern import GaitBatch, StepPattern, StepSamples
 from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
 from gaitplan.model.walk import Walk, walk
 from gaitplan.robot.biped import Leg, Robot, load_paper_robot
-from gaitplan.robot.urdf import paper_biped_urdf, write_urdf
 from gaitplan.scoring.energy import PowerCoefficients, power_coefficients
 from gaitplan.scoring.problem import (
     CONSTRAINT_NAMES,
@@ -49,6 +48,22 @@ from gaitplan.search.optimizer import (
 from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, make_executor, run_jobs
 
 __version__ = "0.1.0"
+
+#: Exports imported on first use: writing a URDF needs yourdfpy (and its trimesh
+#: and SciPy chain), which loading or scoring a robot does not.
+_LAZY = {"paper_biped_urdf": "gaitplan.robot.urdf", "write_urdf": "gaitplan.robot.urdf"}
+
+
+def __getattr__(name: str):
+    """Import the exports of ``_LAZY`` when first asked for (PEP 562)."""
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'gaitplan' has no attribute {name!r}")
+
 
 __all__ = [
     "CONSTRAINT_NAMES",

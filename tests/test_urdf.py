@@ -154,3 +154,33 @@ def test_cli_reports_gaitplan_errors_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("gaitplan: error: ") and str(bad) in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_shipped_paper_urdf_is_what_the_generator_writes():
+    """The default robot loads from gaitplan/data/paper_biped.urdf (no URDF writer imported);
+    that file must be byte for byte what paper_biped_urdf() writes now. If this fails, the
+    generator changed: rewrite the file with ``gaitplan urdf -o gaitplan/data/paper_biped.urdf``."""
+    from gaitplan.robot.biped import PAPER_URDF_FILE
+
+    assert PAPER_URDF_FILE.read_text(encoding="utf-8") == paper_biped_urdf(), (
+        "stale gaitplan/data/paper_biped.urdf: rewrite it with `gaitplan urdf -o` that path"
+    )
+
+
+def test_loading_and_scoring_the_paper_robot_imports_no_urdf_writer_scipy_or_matplotlib():
+    """A fresh interpreter that imports gaitplan and the CLI, loads the paper robot and scores a
+    candidate has not imported yourdfpy, trimesh, SciPy or matplotlib (they load on first use)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, gaitplan, gaitplan.cli\n"
+        "from gaitplan.scoring.problem import Problem\n"
+        "Problem().score(0.4, [0.3], [0.65])\n"
+        "heavy = ('yourdfpy', 'trimesh', 'scipy', 'matplotlib')\n"
+        "print(' '.join(m for m in heavy if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip() == ""

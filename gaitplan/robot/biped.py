@@ -316,11 +316,22 @@ class Robot:
             ) from None
 
 
+#: The default paper biped's URDF as shipped (``gaitplan urdf -o`` this file rewrites it;
+#: tests/test_urdf.py checks it equals what the generator writes).
+PAPER_URDF_FILE = Path(__file__).resolve().parent.parent / "data" / "paper_biped.urdf"
+
+
 def load_paper_robot(params: BipedParams | None = None) -> Robot:
-    """The paper's biped (:func:`gaitplan.robot.urdf.paper_biped_urdf`), built in memory."""
+    """The paper's biped (:func:`gaitplan.robot.urdf.paper_biped_urdf`), built in memory.
+
+    The default robot is read from :data:`PAPER_URDF_FILE`, so that loading it does
+    not import the URDF writer (yourdfpy and its trimesh and SciPy chain).
+    """
+    p = params if params is not None else BipedParams()
+    if p == BipedParams():
+        return Robot.from_urdf(PAPER_URDF_FILE.read_text(encoding="utf-8"))
     from gaitplan.robot.urdf import paper_biped_urdf
 
-    p = params if params is not None else BipedParams()
     return Robot.from_urdf(paper_biped_urdf(p))
 
 

@@ -13,6 +13,7 @@ import csv
 import json
 import math
 import os
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import asdict, dataclass
@@ -168,10 +169,27 @@ def run_speed_sweep(
                 bar.update(n_optima, note)
             checkpoint(f"job:{n_done}")
 
+        preload = _preload_plotting() if plots and executor is not None else None
         grid, *optima = run_jobs(jobs, {"main": problem}, executor, progress=tick)
+        if preload is not None:
+            preload.join()
         _write_outputs(folder, problem, bounds, grid, optima, labels, plots)
         files = folder.commit(command)
     return SweepOutput(optima=optima, out_dir=folder.out, files=files)
+
+
+def _preload_plotting() -> threading.Thread:
+    """Import matplotlib in a thread while the workers sweep (this process only waits then)."""
+
+    def load() -> None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot
+
+    thread = threading.Thread(target=load, name="gaitplan-preload-plots", daemon=True)
+    thread.start()
+    return thread
 
 
 def _write_outputs(

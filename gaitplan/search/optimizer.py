@@ -28,7 +28,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from gaitplan.exceptions import ParameterError
 from gaitplan.scoring.problem import CONSTRAINT_NAMES, EvalResult, Problem, Scores, json_number
@@ -424,6 +423,8 @@ def _refine(
     def cons_jac(u):
         g = values(u)[1]
         return np.column_stack([g[1] - g[0], g[2] - g[0]]) / h
+
+    from scipy.optimize import minimize  # SciPy's import is costly: only when polishing
 
     u0 = (np.asarray(x0) - lo) / scale
     res = minimize(
