@@ -4,4 +4,5 @@ import sys
 
 from gaitplan.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # also imported by spawned worker processes
+    sys.exit(main())

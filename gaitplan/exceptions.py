@@ -118,3 +118,31 @@ class ResultFileError(GaitplanError):
 
 class ViewerError(GaitplanError):
     """The meshcat viewer cannot be started or used (port in use, bad host)."""
+
+
+class DesignError(GaitplanError):
+    """A design-sweep file (``gaitplan sweep DESIGN.toml``) or its result store cannot be used.
+
+    Attributes:
+        source: The design file or store concerned.
+        reason: What is wrong with it.
+    """
+
+    def __init__(self, source: object, reason: str):
+        self.source = source
+        self.reason = reason
+        super().__init__(f"{source}: {reason}")
+
+
+class ClusterError(GaitplanError):
+    """A distributed executor cannot be used (missing package, no scheduler answering).
+
+    Attributes:
+        address: The scheduler address (or the executor's name).
+        reason: What is wrong.
+    """
+
+    def __init__(self, address: object, reason: str):
+        self.address = address
+        self.reason = reason
+        super().__init__(f"{address}: {reason}")

@@ -130,8 +130,13 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def problem_from_args(args: argparse.Namespace):
-    """The :class:`~gaitplan.scoring.problem.Problem` that the model options describe."""
+def problem_from_args(args: argparse.Namespace, description=None, robot=None):
+    """The :class:`~gaitplan.scoring.problem.Problem` that the model options describe.
+
+    ``description`` (a :class:`~gaitplan.robot.descriptions.RobotDescription`) and
+    ``robot`` (its loaded :class:`~gaitplan.robot.biped.Robot`) replace the ones
+    ``args.robot`` names, e.g. a description with other motors (design sweeps).
+    """
     import dataclasses
 
     from gaitplan.model.params import Limits
@@ -146,8 +151,10 @@ def problem_from_args(args: argparse.Namespace):
         n_samples=args.samples,
         kinematics=args.kinematics,
     )
-    description = robot_description(args.robot or "paper")
-    robot = description.load()
+    if description is None:
+        description = robot_description(args.robot or "paper")
+    if robot is None:
+        robot = description.load()
     leg_joints = {j for leg in robot.legs.values() for j in leg.joint_names}
     motors = description.joint_motors(tuple(j for j in robot.joint_names if j in leg_joints))
     if args.viscous_friction is not None:

@@ -1,0 +1,597 @@
+"""Design files of a sweep: which robot designs, speeds and eta to optimise (docs/model.md).
+
+A design file is TOML::
+
+    robot = "paper"        # a built-in name or a description file (relative to this file)
+    model = "physical"     # any model option of `gaitplan evaluate` (its option name)
+    speeds = [0.4, 0.8, 1.2]   # [m/s]
+    eta = [0.6]                # ZMP allowance factors (a number or a list)
+    [vary]                     # the full grid of these is swept
+    "motors.n" = [50, 80, 100, 150]   # every joint; or "motors.<joint>.n"
+    "geometry.l_thigh" = [0.25, 0.3]  # the generated robot: `gaitplan urdf` options
+
+Every row of the sweep is one design (one value of each varied path) x one
+speed x one eta, optimised by :func:`gaitplan.search.optimizer.optimize`.
+
+Parameter paths are found by introspection, so that a field added to a
+parameter dataclass is sweepable without touching this module:
+
+* ``<option>``: any option of ``gaitplan evaluate`` and its search box, by its
+  argparse name (``mu``, ``samples``, ``s_max``, ...);
+* ``<table>.<field>`` and ``<table>.<joint>.<field>``: a per-joint table of the
+  robot description, i.e. a dataclass field ``X`` of
+  :class:`~gaitplan.robot.descriptions.RobotDescription` with its per-joint
+  mapping ``Xs`` (``motors.n`` sets the gear ratio of every leg joint,
+  ``motors.left_knee.n`` of one);
+* ``geometry.<field>``: a field of :class:`~gaitplan.model.params.BipedParams`
+  for the generated robot (``robot = "paper"``), also by the paper's symbol
+  (``geometry.l_thigh`` = ``geometry.thigh``).
+
+Each row is keyed by the SHA-256 of its full settings (the robot's content
+fingerprint, every model option with its default filled in, the varied values,
+speed and eta): the same settings give the same key whatever the file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import functools
+import hashlib
+import itertools
+import json
+import os
+import socket
+import time
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from gaitplan.exceptions import DesignError, GaitplanError
+from gaitplan.model.params import BipedParams, FootParams
+
+#: The design file's own keys (every model option of ``evaluate`` is a key too).
+DESIGN_KEYS = ("robot", "speeds", "eta", "vary")
+#: Version of the row settings (part of every row key).
+SETTINGS_FORMAT = 1
+#: The paper's symbols for the generated robot's lengths (MODEL.md section 1, table 1).
+GEOMETRY_SYMBOLS = {
+    "l_thigh": "thigh",
+    "l_shank": "shank",
+    "l_body": "body_offset",
+    "l_ankle": "ankle_offset",
+    "l_hip": "hip_width",
+}
+_GEOMETRY = "geometry"
+
+
+# -- the options of `gaitplan evaluate` ------------------------------------------------
+
+
+@functools.cache
+def _option_parser() -> argparse.ArgumentParser:
+    from gaitplan.cli.common import add_bounds_arguments, add_model_arguments
+
+    parser = argparse.ArgumentParser(add_help=False)
+    add_model_arguments(parser)
+    add_bounds_arguments(parser)
+    return parser
+
+
+def option_actions() -> dict[str, argparse.Action]:
+    """The model and search-box options of ``evaluate`` by argparse name (robot, eta excluded)."""
+    return {a.dest: a for a in _option_parser()._actions if a.dest not in ("robot", "eta", "help")}
+
+
+def option_defaults() -> dict[str, object]:
+    """Every option's default value (robot and eta excluded)."""
+    defaults = vars(_option_parser().parse_args([]))
+    return {k: v for k, v in defaults.items() if k in option_actions()}
+
+
+def _typed(name: str, kind, value: object, src: str) -> object:
+    """A TOML number or string through an argparse type (which rejects bad values)."""
+    if isinstance(value, bool) or not isinstance(value, int | float | str):
+        raise DesignError(src, f"{name} = {value!r} must be a number or a string")
+    try:
+        return kind(value if isinstance(value, str) else repr(value))
+    except (argparse.ArgumentTypeError, TypeError, ValueError) as exc:
+        raise DesignError(src, f"{name} = {value!r}: {exc}") from None
+
+
+def _option_value(name: str, action: argparse.Action, value: object, src: str) -> object:
+    """``value`` of option ``name`` from TOML, checked by the option's own argparse type."""
+    if action.nargs == 0:  # a switch (e.g. --no-regeneration): its dest takes a boolean
+        if not isinstance(value, bool):
+            raise DesignError(src, f"{name} = {value!r} must be true or false")
+        return value
+    value = _typed(name, action.type or str, value, src)
+    if action.choices is not None and value not in action.choices:
+        choices = ", ".join(map(repr, action.choices))
+        raise DesignError(src, f"{name} = {value!r} must be one of {choices}")
+    return value
+
+
+# -- parameter paths ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ParameterPath:
+    """One varied parameter of a design file.
+
+    Attributes:
+        name: The dotted path as written (the CSV column).
+        kind: "option" (a model option), "table" (a per-joint description table)
+            or "geometry" (a BipedParams field of the generated robot).
+        table: The description's per-joint mapping (e.g. "motors") for kind "table".
+        joint: The joint for a one-joint path; None: every leg joint.
+        field: The option name or the dataclass field (aliases resolved).
+    """
+
+    name: str
+    kind: str
+    field: str
+    table: str | None = None
+    joint: str | None = None
+
+    @property
+    def canonical(self) -> str:
+        """The path with aliases resolved (part of the row key)."""
+        if self.kind == "option":
+            return self.field
+        if self.kind == _GEOMETRY:
+            return f"{_GEOMETRY}.{self.field}"
+        joint = f"{self.joint}." if self.joint else ""
+        return f"{self.table}.{joint}{self.field}"
+
+
+def joint_tables() -> dict[str, tuple[str, type]]:
+    """Per-joint tables of a robot description: {mapping field: (every-joint field, class)}.
+
+    Found as a dataclass-valued field ``X`` of RobotDescription with a field ``Xs``
+    beside it (``motor`` / ``motors``).
+    """
+    from gaitplan.robot.descriptions import RobotDescription
+
+    names = {f.name for f in dataclasses.fields(RobotDescription)}
+    out = {}
+    for f in dataclasses.fields(RobotDescription):
+        if f.default_factory is not dataclasses.MISSING:
+            default = f.default_factory()
+        else:
+            default = f.default
+        if dataclasses.is_dataclass(default) and f.name + "s" in names:
+            out[f.name + "s"] = (f.name, type(default))
+    return out
+
+
+def _field_names(cls: type) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
+
+
+def _coerce(cls: type, field: str, value: object, name: str, src: str) -> object:
+    """``value`` for dataclass ``cls``'s ``field``, converted as its annotation says and checked."""
+    hint = typing.get_type_hints(cls)[field]
+    allowed = set(typing.get_args(hint)) | {hint}
+    is_number = isinstance(value, int | float) and not isinstance(value, bool)
+    if float in allowed and is_number:
+        value = float(value)
+    elif not any(isinstance(value, t) for t in allowed if isinstance(t, type)):
+        raise DesignError(src, f"{name} = {value!r} must be of type {hint}")
+    try:
+        if cls is BipedParams:
+            BipedParams(**{field: value})
+        else:
+            dataclasses.replace(cls(), **{field: value})
+    except GaitplanError as exc:
+        raise DesignError(src, f"{name}: {exc}") from None
+    return value
+
+
+@dataclass(frozen=True)
+class ParameterSpace:
+    """What a design file may vary for one robot (found by introspection).
+
+    Attributes:
+        joints: The leg joints of the robot (for one-joint paths).
+        generated: The robot is the generated paper biped (``geometry.*`` paths).
+    """
+
+    joints: tuple[str, ...]
+    generated: bool
+
+    def allowed(self) -> str:
+        """The allowed paths, for an error message."""
+        parts = []
+        for table, (_, cls) in joint_tables().items():
+            parts.append(
+                f"{table}.<field> (every leg joint) or {table}.<joint>.<field> with field one "
+                f"of {', '.join(_field_names(cls))} and joint one of {', '.join(self.joints)}"
+            )
+        if self.generated:
+            alias = {v: k for k, v in GEOMETRY_SYMBOLS.items()}
+            names = [f"{n} ({alias[n]})" if n in alias else n for n in _field_names(BipedParams)]
+            parts.append(f"{_GEOMETRY}.<field> with field one of {', '.join(names)}")
+        parts.append(f"a model option: {', '.join(option_actions())}")
+        return "; ".join(parts)
+
+    def parse(self, name: str, src: str) -> ParameterPath:
+        """The :class:`ParameterPath` of ``name``.
+
+        Raises:
+            DesignError: an unknown path, naming the allowed ones.
+        """
+        parts = name.split(".")
+        tables = joint_tables()
+        path = None
+        if len(parts) == 1 and name in option_actions():
+            path = ParameterPath(name, "option", name)
+        elif parts[0] in tables and len(parts) in (2, 3):
+            cls = tables[parts[0]][1]
+            joint = parts[1] if len(parts) == 3 else None
+            if parts[-1] in _field_names(cls) and (joint is None or joint in self.joints):
+                path = ParameterPath(name, "table", parts[-1], table=parts[0], joint=joint)
+        elif parts[0] == _GEOMETRY and len(parts) == 2 and self.generated:
+            field = GEOMETRY_SYMBOLS.get(parts[1], parts[1])
+            if field in _field_names(BipedParams):
+                path = ParameterPath(name, _GEOMETRY, field)
+        if path is None:
+            raise DesignError(src, f"unknown parameter path {name!r}; allowed: {self.allowed()}")
+        return path
+
+    def value(self, path: ParameterPath, value: object, src: str) -> object:
+        """One value of ``path``, converted and checked."""
+        if path.kind == "option":
+            return _option_value(path.name, option_actions()[path.field], value, src)
+        if path.kind == _GEOMETRY:
+            return _coerce(BipedParams, path.field, value, path.name, src)
+        cls = joint_tables()[path.table][1]
+        return _coerce(cls, path.field, value, path.name, src)
+
+
+# -- the design --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SweepContext:
+    """What every task of a sweep shares: the robot and the fixed options.
+
+    Small and hashable: it travels with each task, and workers build (and
+    cache) robots and problems from it.
+
+    Attributes:
+        robot: A built-in robot name or the absolute path of a description file.
+        options: Every option of ``evaluate`` (defaults filled in), as (name, value).
+        paths: The varied parameters, in the design file's order.
+    """
+
+    robot: str
+    options: tuple[tuple[str, object], ...]
+    paths: tuple[ParameterPath, ...]
+
+
+@dataclass(frozen=True)
+class Row:
+    """One optimisation of a sweep: a design point x a speed x an eta.
+
+    Attributes:
+        key: SHA-256 of the row's full settings (the store's key).
+        point: The varied values, in the order of ``SweepContext.paths``.
+        speed: V [m/s].
+        eta: ZMP allowance factor [-].
+    """
+
+    key: str
+    point: tuple
+    speed: float
+    eta: float
+
+
+@dataclass(frozen=True)
+class RowResult:
+    """The optimum of one :class:`Row` (NaN lengths and MSR where infeasible)."""
+
+    key: str
+    step_length: float  # S* [m]
+    com_height: float  # z_c* [m]
+    msr: float  # J* [-]
+    feasible: bool
+    binding: tuple[str, ...]
+    message: str
+    n_evaluations: int
+    seconds: float  # wall time of the optimisation [s]
+    worker: str  # host:pid that computed it
+
+
+@dataclass(frozen=True)
+class Design:
+    """A parsed design file (see the module docstring).
+
+    Attributes:
+        source: The design file.
+        context: What the tasks share.
+        values: Each varied path's values, in the order of ``context.paths``.
+        speeds: V values [m/s].
+        etas: ZMP allowance factors [-].
+        fingerprint: The robot's content fingerprint (part of every row key).
+    """
+
+    source: str
+    context: SweepContext
+    values: tuple[tuple, ...]
+    speeds: tuple[float, ...]
+    etas: tuple[float, ...]
+    fingerprint: Mapping[str, str]
+
+    @property
+    def paths(self) -> tuple[ParameterPath, ...]:
+        return self.context.paths
+
+    def points(self) -> list[tuple]:
+        """Every design point (the full grid of the varied values, last path fastest)."""
+        return list(itertools.product(*self.values))
+
+    def identity(self) -> dict:
+        """What makes two design files the same sweep: the robot and the varied paths.
+
+        A store holds the rows of one identity; editing values, speeds, eta or
+        fixed options keeps it (new rows are computed, done ones kept).
+        """
+        return {"robot": self.context.robot, "vary": sorted(p.canonical for p in self.paths)}
+
+    def settings(self, point: tuple, speed: float, eta: float) -> dict:
+        """The full settings of one row (hashed into its key)."""
+        options = dict(self.context.options)
+        params = {}
+        for path, value in zip(self.paths, point, strict=True):
+            if path.kind == "option":
+                options[path.field] = value
+            else:
+                params[path.canonical] = value
+        return {
+            "format": SETTINGS_FORMAT,
+            "robot": dict(self.fingerprint),
+            "options": options,
+            "params": params,
+            "speed": speed,
+            "eta": eta,
+        }
+
+    def rows(self) -> list[Row]:
+        """Every row: design points in grid order, then speeds, then etas."""
+        out = []
+        for point in self.points():
+            for speed in self.speeds:
+                for eta in self.etas:
+                    out.append(Row(row_key(self.settings(point, speed, eta)), point, speed, eta))
+        return out
+
+
+def row_key(settings: Mapping) -> str:
+    """SHA-256 (hex) of the canonical JSON of a row's settings."""
+    text = json.dumps(settings, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _sha256(path: Path | None) -> str | None:
+    if path is None or not path.is_file():
+        return None
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def robot_fingerprint(robot: str) -> dict[str, str]:
+    """A built-in robot's name, or the SHA-256 of a description file and of its URDF and SRDF."""
+    from gaitplan.robot.descriptions import builtin_robots
+
+    if robot in builtin_robots():
+        return {"builtin": robot}
+    desc = _description(robot)
+    out = {"description_sha256": _sha256(Path(robot))}
+    for name, path in (("urdf_sha256", desc.urdf_path()), ("srdf_sha256", desc.srdf_path())):
+        digest = _sha256(path)
+        if digest is not None:
+            out[name] = digest
+    return out
+
+
+def _unique_list(value: object, name: str, src: str) -> list:
+    if not isinstance(value, list):
+        raise DesignError(src, f"{name} must be a list of values, got {value!r}")
+    if not value:
+        raise DesignError(src, f"{name} is an empty list: give at least one value")
+    seen = []
+    for v in value:
+        if v in seen:
+            raise DesignError(src, f"{name} gives {v!r} twice")
+        seen.append(v)
+    return value
+
+
+def load_design(path: str | os.PathLike[str]) -> Design:
+    """Read and check a design file (format in the module docstring).
+
+    Everything that can be checked without optimising is: keys, option values,
+    parameter paths (against the robot, which is loaded once), every value,
+    and the problem of the first design point.
+
+    Raises:
+        DesignError: naming the file and the bad key, path or value.
+    """
+    from gaitplan.cli.types import fraction, positive_float
+    from gaitplan.robot.descriptions import _toml_module, builtin_robots
+
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise DesignError(src, "no such design file")
+    toml = _toml_module()
+    if toml is None:
+        raise DesignError(src, "reading TOML needs Python 3.11+ or the tomli package")
+    try:
+        data = toml.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, toml.TOMLDecodeError) as exc:
+        raise DesignError(src, f"not a readable TOML file: {exc}") from None
+    actions = option_actions()
+    unknown = set(data) - set(DESIGN_KEYS) - set(actions)
+    if unknown:
+        allowed = ", ".join([*DESIGN_KEYS, *actions])
+        raise DesignError(src, f"unknown keys {sorted(unknown)}; allowed: {allowed}")
+
+    robot = data.get("robot", "paper")
+    if not isinstance(robot, str):
+        raise DesignError(src, f"robot = {robot!r} must be a built-in name or a file")
+    if robot not in builtin_robots():
+        file = Path(robot)
+        robot = str((file if file.is_absolute() else path.parent / file).resolve())
+    try:
+        description = _description(robot)
+        loaded = _robot(robot, ())
+    except GaitplanError as exc:
+        raise DesignError(src, f"robot: {exc}") from None
+    leg_joints = {j for leg in loaded.legs.values() for j in leg.joint_names}
+    space = ParameterSpace(
+        joints=tuple(j for j in loaded.joint_names if j in leg_joints),
+        generated=description.urdf_path() is None,
+    )
+
+    options = option_defaults()
+    for key in set(data) & set(actions):
+        options[key] = _option_value(key, actions[key], data[key], src)
+
+    if "speeds" not in data:
+        raise DesignError(src, "speeds is missing: give the speeds [m/s] as a list")
+    speeds = tuple(
+        _typed("speeds", positive_float, v, src)
+        for v in _unique_list(data["speeds"], "speeds", src)
+    )
+    raw_eta = data.get("eta", [FootParams().eta])
+    raw_eta = raw_eta if isinstance(raw_eta, list) else [raw_eta]
+    etas = tuple(_typed("eta", fraction, v, src) for v in _unique_list(raw_eta, "eta", src))
+
+    vary = data.get("vary", {})
+    if not isinstance(vary, dict):
+        raise DesignError(src, "[vary] must be a table of parameter path = [values]")
+    paths, values, seen = [], [], {}
+    for name, raw in vary.items():
+        p = space.parse(name, src)
+        if p.canonical in seen:
+            raise DesignError(src, f"{name!r} and {seen[p.canonical]!r} are the same parameter")
+        seen[p.canonical] = name
+        if p.kind == "option" and p.field in data:
+            raise DesignError(src, f"{name} is both fixed and varied")
+        paths.append(p)
+        values.append(tuple(space.value(p, v, src) for v in _unique_list(raw, name, src)))
+
+    context = SweepContext(robot=robot, options=tuple(sorted(options.items())), paths=tuple(paths))
+    design = Design(
+        source=src,
+        context=context,
+        values=tuple(values),
+        speeds=speeds,
+        etas=etas,
+        fingerprint=robot_fingerprint(robot),
+    )
+    try:  # the first design point's problem: catches what only the whole can check
+        design_problem(context, design.points()[0], etas[0])
+    except GaitplanError as exc:
+        raise DesignError(src, str(exc)) from None
+    return design
+
+
+# -- building the problems (in each worker, cached) ---------------------------------------
+
+
+@functools.lru_cache(maxsize=8)
+def _description(robot: str):
+    from gaitplan.robot.descriptions import robot_description
+
+    return robot_description(robot)
+
+
+@functools.lru_cache(maxsize=8)
+def _robot(robot: str, geometry: tuple[tuple[str, object], ...]):
+    """The loaded robot; with ``geometry``, the generated biped with those BipedParams fields."""
+    if geometry:
+        from gaitplan.robot.biped import load_paper_robot
+
+        return load_paper_robot(BipedParams(**dict(geometry)))
+    return _description(robot).load()
+
+
+def _apply_tables(description, changes: Sequence[tuple[ParameterPath, object]]):
+    """The description with per-joint table fields set (every-joint paths first)."""
+    tables = joint_tables()
+    kwargs: dict = {}
+    ordered = sorted(changes, key=lambda c: c[0].joint is not None)
+    for path, value in ordered:
+        single, _ = tables[path.table]
+        every = kwargs.get(single, getattr(description, single))
+        per_joint = dict(kwargs.get(path.table, getattr(description, path.table)))
+        if path.joint is None:
+            kwargs[single] = dataclasses.replace(every, **{path.field: value})
+            per_joint = {
+                j: dataclasses.replace(m, **{path.field: value}) for j, m in per_joint.items()
+            }
+        else:
+            base = per_joint.get(path.joint, every)
+            per_joint[path.joint] = dataclasses.replace(base, **{path.field: value})
+        kwargs[path.table] = per_joint
+    return dataclasses.replace(description, **kwargs) if kwargs else description
+
+
+@functools.lru_cache(maxsize=16)
+def design_problem(context: SweepContext, point: tuple, eta: float):
+    """(Problem, Bounds) of one design point at one eta, as ``gaitplan optimize`` builds them.
+
+    Robots are loaded once per process and geometry (cached), never sent with a task.
+    """
+    from gaitplan.cli.common import bounds_from_args, problem_from_args
+
+    options = dict(context.options)
+    geometry, tables = {}, []
+    for path, value in zip(context.paths, point, strict=True):
+        if path.kind == "option":
+            options[path.field] = value
+        elif path.kind == _GEOMETRY:
+            geometry[path.field] = value
+        else:
+            tables.append((path, value))
+    description = _description(context.robot)
+    if geometry:
+        params = BipedParams(**geometry)
+        description = dataclasses.replace(
+            description, sole_length=params.sole_length, sole_width=params.sole_width
+        )
+    description = _apply_tables(description, tables)
+    robot = _robot(context.robot, tuple(sorted(geometry.items())))
+    args = argparse.Namespace(**options, robot=context.robot, eta=eta)
+    problem = problem_from_args(args, description=description, robot=robot)
+    return problem, bounds_from_args(args, problem)
+
+
+def compute_rows(context: SweepContext, rows: Sequence[Row]) -> list[RowResult]:
+    """Optimise each row (the task a worker runs); results in the order of ``rows``."""
+    from gaitplan.search.optimizer import optimize
+
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    out = []
+    for row in rows:
+        t0 = time.perf_counter()
+        problem, bounds = design_problem(context, row.point, row.eta)
+        opt = optimize(problem, row.speed, bounds=bounds, keep_result=False)
+        out.append(
+            RowResult(
+                key=row.key,
+                step_length=opt.step_length,
+                com_height=opt.com_height,
+                msr=opt.msr,
+                feasible=bool(opt.feasible),
+                binding=tuple(opt.binding),
+                message=opt.message,
+                n_evaluations=int(opt.n_evaluations),
+                seconds=time.perf_counter() - t0,
+                worker=worker,
+            )
+        )
+    return out
