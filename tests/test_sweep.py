@@ -7,6 +7,7 @@ gaitplan sweep``), synchronised on their progress lines, never on sleeps.
 from __future__ import annotations
 
 import csv
+import functools
 import os
 import re
 import signal
@@ -37,6 +38,8 @@ eta = [0.6]
 """
 #: Seconds any subprocess sweep may take before the test fails (a bound, not a sync).
 BOUND = 240
+#: The executor factory that runs every row in this process.
+IN_PROCESS = functools.partial(process_pool, 1)
 _PROGRESS = re.compile(r"\] (\d+)/(\d+) rows")
 
 
@@ -106,9 +109,7 @@ def reference(tmp_path_factory) -> tuple[Path, list[tuple]]:
     folder = tmp_path_factory.mktemp("reference")
     design_file = _write(folder, DESIGN)
     out = folder / "out"
-    result = run_sweep(
-        load_design(design_file), out, lambda: process_pool(1), progress=False, plots=False
-    )
+    result = run_sweep(load_design(design_file), out, IN_PROCESS, progress=False, plots=False)
     assert result.total == result.computed == 4
     return design_file, _store_rows(out)
 
@@ -183,7 +184,7 @@ def test_killed_worker_the_sweep_still_completes(tmp_path, reference):
     row stored once, with the values of an undisturbed sweep."""
     design_file, ref = reference
     out = tmp_path / "out"
-    proc = _start(_sweep_cmd(design_file, out, "--workers", "2", "--batch", "1"))
+    proc = _start(_sweep_cmd(design_file, out, "--workers", "2"))
     try:
         _wait_for_rows(proc, 1)
         killed = _store_rows(out)[0][4]
@@ -207,7 +208,7 @@ def test_interrupted_sweep_resumes_without_loss_or_repeats(tmp_path, reference):
     command again completes it: every row once, values equal to an uninterrupted run."""
     design_file, ref = reference
     out = tmp_path / "out"
-    cmd = _sweep_cmd(design_file, out, "--workers", "2", "--batch", "1")
+    cmd = _sweep_cmd(design_file, out, "--workers", "2")
     proc = _start(cmd)
     try:
         _wait_for_rows(proc, 1)
@@ -228,11 +229,9 @@ def test_changed_design_computes_only_new_rows(tmp_path, reference):
     """Adding a speed to a finished sweep computes only the rows of that speed."""
     design_file, ref = reference
     out = tmp_path / "out"
-    first = run_sweep(load_design(design_file), out, lambda: process_pool(1), progress=False,
-                      plots=False)  # fmt: skip
+    first = run_sweep(load_design(design_file), out, IN_PROCESS, progress=False, plots=False)
     more = _write(tmp_path, DESIGN.replace("[0.5, 1.0]", "[0.5, 1.0, 0.7]"), "more.toml")
-    second = run_sweep(load_design(more), out, lambda: process_pool(1), progress=False,
-                       plots=False)  # fmt: skip
+    second = run_sweep(load_design(more), out, IN_PROCESS, progress=False, plots=False)
     assert (first.computed, second.skipped, second.computed) == (4, 4, 2)
     rows = _store_rows(out)
     assert len(rows) == len(second.rows) == 6

@@ -10,9 +10,6 @@ from pathlib import Path
 from gaitplan.cli.types import positive_float, positive_int
 from gaitplan.exceptions import DesignError
 
-#: Exit status of an interrupted sweep (128 + SIGINT), as a shell reports Ctrl-C.
-EXIT_INTERRUPTED = 130
-
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     from gaitplan.sweeps.executors import CONNECT_TIMEOUT, EXECUTORS
@@ -65,6 +62,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run_sweep(args: argparse.Namespace) -> int:
+    from gaitplan.interrupts import exit_status, signals_raise
     from gaitplan.sweeps.design import load_design
     from gaitplan.sweeps.executors import dask_executor, process_pool
     from gaitplan.sweeps.summary import format_summary, summarize
@@ -81,16 +79,17 @@ def _run_sweep(args: argparse.Namespace) -> int:
     else:
         factory = functools.partial(process_pool, args.workers)
     try:
-        result = run_sweep(
-            design, out, factory, batch=args.batch, progress=not args.quiet, plots=args.plots
-        )
-    except KeyboardInterrupt:
+        with signals_raise():
+            result = run_sweep(
+                design, out, factory, batch=args.batch, progress=not args.quiet, plots=args.plots
+            )
+    except KeyboardInterrupt as exc:
         print(
-            f"gaitplan: interrupted; every finished row is in {out / 'sweep.sqlite'}: "
-            "run the same command again to resume",
+            f"gaitplan: interrupted ({exc or 'SIGINT'}); every finished row is in "
+            f"{out / 'sweep.sqlite'}: run the same command again to resume",
             file=sys.stderr,
         )
-        return EXIT_INTERRUPTED
+        return exit_status(exc)
     print(format_summary(summarize(design, result.rows)))
     print(
         f"{result.total} rows ({result.skipped} already done, {result.computed} computed "

@@ -5,7 +5,11 @@ method (:class:`OptimizeJob`, :class:`FeasibilityMapJob`, the studies' jobs in
 :mod:`gaitplan.studies.jobs`). :func:`run_jobs` takes the jobs, a mapping
 ``problem_key -> Problem`` and an executor, and returns the results in job
 order; the executor never changes a result (tests: the same MSR to 1e-12
-in-process, with a process pool and with a thread pool).
+in-process, with a process pool and with a thread pool). A "problem" is
+whatever picklable object the jobs' ``run`` takes: usually a
+:class:`~gaitplan.scoring.problem.Problem`; a design sweep sends its small
+:class:`~gaitplan.sweeps.design.SweepContext` instead, from which each worker
+builds (and caches) the problems of its designs.
 
 How each problem reaches the workers (docs/model.md, "Sweeps and result folders"):
 
@@ -340,6 +344,7 @@ def run_jobs(
     executor: Executor | None = None,
     progress: Progress | None = None,
     chunks_per_worker: int = 4,
+    chunk_size: int | None = None,
 ) -> list:
     """Run every job on its problem; the results in job order.
 
@@ -350,6 +355,8 @@ def run_jobs(
             How the problems reach the workers depends on its kind (module docstring).
         progress: Called as ``progress(done, total, job, result)`` as jobs end.
         chunks_per_worker: Chunks per worker for a generic executor.
+        chunk_size: Jobs per chunk for a generic executor instead (e.g. for a Dask
+            cluster, whose size the executor does not tell).
 
     Raises:
         ParameterError: a job names a problem that ``problems`` lacks.
@@ -381,7 +388,10 @@ def run_jobs(
             for i, job in enumerate(jobs)
         }
         return _collect(tasks, jobs, results, progress, chunked=False)
-    n_chunks = max(1, min(total, chunks_per_worker * _worker_count(executor)))
+    if chunk_size is not None:
+        n_chunks = max(1, math.ceil(total / max(1, int(chunk_size))))
+    else:
+        n_chunks = max(1, min(total, chunks_per_worker * _worker_count(executor)))
     bounds = np.linspace(0, total, n_chunks + 1).round().astype(int)
     tasks = {}
     for lo, hi in itertools.pairwise(bounds):

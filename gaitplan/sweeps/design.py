@@ -570,28 +570,22 @@ def design_problem(context: SweepContext, point: tuple, eta: float):
     return problem, bounds_from_args(args, problem)
 
 
-def compute_rows(context: SweepContext, rows: Sequence[Row]) -> list[RowResult]:
-    """Optimise each row (the task a worker runs); results in the order of ``rows``."""
+def compute_row(context: SweepContext, row: Row) -> RowResult:
+    """Optimise one row (what a worker runs), its problem built from ``context`` (cached)."""
     from gaitplan.search.optimizer import optimize
 
-    worker = f"{socket.gethostname()}:{os.getpid()}"
-    out = []
-    for row in rows:
-        t0 = time.perf_counter()
-        problem, bounds = design_problem(context, row.point, row.eta)
-        opt = optimize(problem, row.speed, bounds=bounds, keep_result=False)
-        out.append(
-            RowResult(
-                key=row.key,
-                step_length=opt.step_length,
-                com_height=opt.com_height,
-                msr=opt.msr,
-                feasible=bool(opt.feasible),
-                binding=tuple(opt.binding),
-                message=opt.message,
-                n_evaluations=int(opt.n_evaluations),
-                seconds=time.perf_counter() - t0,
-                worker=worker,
-            )
-        )
-    return out
+    t0 = time.perf_counter()
+    problem, bounds = design_problem(context, row.point, row.eta)
+    opt = optimize(problem, row.speed, bounds=bounds, keep_result=False)
+    return RowResult(
+        key=row.key,
+        step_length=opt.step_length,
+        com_height=opt.com_height,
+        msr=opt.msr,
+        feasible=bool(opt.feasible),
+        binding=tuple(opt.binding),
+        message=opt.message,
+        n_evaluations=int(opt.n_evaluations),
+        seconds=time.perf_counter() - t0,
+        worker=f"{socket.gethostname()}:{os.getpid()}",
+    )

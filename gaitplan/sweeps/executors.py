@@ -1,10 +1,13 @@
 """Where a sweep's tasks run: this process, a local process pool, or Dask distributed.
 
-Each factory is a context manager giving a :class:`concurrent.futures.Executor`
-(None for this process) and the number of workers behind it:
+Each factory is a context manager giving an executor for
+:func:`gaitplan.search.runner.run_jobs` (None for this process) and the number
+of workers behind it:
 
-* :func:`process_pool` (the default): ``concurrent.futures.ProcessPoolExecutor``
-  whose workers ignore SIGINT, so that Ctrl-C stops the sweep in the parent;
+* :func:`process_pool` (the default): the runner's
+  :class:`~gaitplan.search.runner.ProblemPool`, whose workers receive the
+  sweep's context once, at start, ignore SIGINT (the parent handles it) and
+  end with their parent; on an error or Ctrl-C they are killed at once;
 * :func:`dask_executor`: ``distributed.Client.get_executor()`` on a scheduler
   (``tcp://HOST:8786``) or on a ``distributed.LocalCluster`` started on
   127.0.0.1. The code that starts a LocalCluster must run from a real file
@@ -19,9 +22,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import signal
-from collections.abc import Iterator
-from concurrent.futures import Executor, ProcessPoolExecutor
+from collections.abc import Iterable, Iterator
+from concurrent.futures import Executor
 
 from gaitplan.exceptions import ClusterError
 
@@ -31,27 +33,27 @@ CONNECT_TIMEOUT = 10.0
 DASK_INSTALL = "pip install 'gaitplan[dask]'  (or: pip install 'dask[distributed]')"
 
 
-def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def default_workers() -> int:
     """The number of cores of this machine."""
     return os.cpu_count() or 1
 
 
 @contextlib.contextmanager
-def process_pool(workers: int | None = None) -> Iterator[tuple[Executor | None, int]]:
-    """A local process pool of ``workers`` (default: the cores); None (this process) for 1."""
+def process_pool(
+    workers: int | None = None, problems: Iterable[object] = ()
+) -> Iterator[tuple[Executor | None, int]]:
+    """A local process pool of ``workers`` (default: the cores) holding ``problems``;
+    None (this process) for 1 worker."""
+    from gaitplan.search.runner import make_executor, stop_executor
+
     n = default_workers() if workers is None else int(workers)
-    if n <= 1:
-        yield None, 1
-        return
-    pool = ProcessPoolExecutor(max_workers=n, initializer=_ignore_sigint)
+    executor = make_executor("processes", n, problems=problems)
+    ok = False
     try:
-        yield pool, n
+        yield executor, n
+        ok = True
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_executor(executor, interrupted=not ok)
 
 
 def _distributed():
@@ -69,6 +71,7 @@ def dask_executor(
     scheduler: str | None = None,
     workers: int | None = None,
     timeout: float = CONNECT_TIMEOUT,
+    problems: Iterable[object] = (),
 ) -> Iterator[tuple[Executor, int]]:
     """A Dask distributed executor and its number of worker threads.
 
@@ -78,6 +81,8 @@ def dask_executor(
             on 127.0.0.1 (default: the cores), closed on exit.
         workers: LocalCluster size (not with ``scheduler``).
         timeout: Seconds to wait for the scheduler to answer [s].
+        problems: Unused (the runner sends each problem with the chunks that need it,
+            once per chunk, and a worker unpickles it once); for a uniform signature.
 
     Raises:
         ClusterError: dask is not installed, or no scheduler answered in time.

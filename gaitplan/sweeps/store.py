@@ -88,7 +88,8 @@ class SweepStore:
         try:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             self._db = sqlite3.connect(self.path)
-            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA journal_mode=WAL")  # readers see the rows while it runs
+            self._db.execute("PRAGMA synchronous=NORMAL")  # a commit survives a killed process
             with self._db:
                 self._db.executescript(_SCHEMA)
                 self._db.execute("INSERT OR IGNORE INTO meta VALUES ('identity', ?)", (identity,))

@@ -1,11 +1,13 @@
-"""Run a design sweep: the rows not yet in the store, in batches, on any executor.
+"""Run a design sweep: the rows not yet in the store, through the one sweep runner.
 
-:func:`run_sweep` reads the store, batches the missing rows (consecutive rows
-of the grid share a design point, so a worker's cached problem serves the
-whole batch), submits the batches, and commits each batch's rows as it
-finishes. A batch whose worker died is resubmitted (on a new pool when a
-process pool broke), at most :data:`RETRIES` times. The results do not depend
-on the executor: each row is the same deterministic optimisation.
+:func:`run_sweep` reads the store and runs the missing rows as jobs of
+:func:`gaitplan.search.runner.run_jobs`, committing each row as it ends. The
+jobs share one "problem", the sweep's small context, which a process pool's
+workers receive once at start and a Dask worker once per chunk of rows
+(consecutive rows of the grid share a design point, so a worker's cached
+Problem serves the chunk). When a worker dies, the rows not yet stored run
+again on a fresh executor, at most :data:`RETRIES` times. The results do not
+depend on the executor: each row is the same deterministic optimisation.
 
 At the end it exports ``sweep.csv`` (and ``sweep.parquet``), and writes the
 summary plots; interrupted, it leaves the store with every finished batch.
@@ -13,37 +15,36 @@ summary plots; interrupted, it leaves the store with every finished batch.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures import Executor
 from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from pathlib import Path
 
 from gaitplan.exceptions import ClusterError
 from gaitplan.progress import ProgressBar
-from gaitplan.sweeps.design import Design, Row, RowResult, compute_rows
+from gaitplan.sweeps.design import Design, Row, RowResult, SweepContext, compute_row
 from gaitplan.sweeps.executors import lost_worker_errors
 from gaitplan.sweeps.store import SweepStore, table, write_csv, write_parquet
 
 #: How many times a batch is resubmitted after its worker died.
 RETRIES = 3
-#: Most rows in one task by default (about 2-10 s of work, against ~2 ms of Dask overhead).
+#: Most rows in one Dask task by default (seconds of work, against ~2 ms of overhead a task).
 MAX_BATCH = 16
 #: Tasks per worker the default batching aims at (for load balance).
 TASKS_PER_WORKER = 4
 
 
 def default_batch(n_rows: int, workers: int) -> int:
-    """Rows per task: about TASKS_PER_WORKER tasks a worker, at most MAX_BATCH rows each."""
+    """Rows per chunk for Dask: about TASKS_PER_WORKER chunks a worker, at most MAX_BATCH rows.
+
+    A process pool holds the context from its start and takes one row a task.
+    """
     return max(1, min(MAX_BATCH, math.ceil(n_rows / (TASKS_PER_WORKER * max(1, workers)))))
-
-
-def batches(rows: Sequence[Row], size: int) -> list[tuple[Row, ...]]:
-    """Consecutive chunks of ``size`` rows (grid order: a chunk mostly shares a design)."""
-    return [tuple(rows[i : i + size]) for i in range(0, len(rows), size)]
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,27 @@ class SweepOutput:
     files: list[Path]
 
 
-ExecutorFactory = Callable[[], AbstractContextManager[tuple[Executor | None, int]]]
+#: executor_factory(problems) -> a context manager giving (executor or None, workers).
+ExecutorFactory = Callable[..., AbstractContextManager[tuple[Executor | None, int]]]
+#: The key of the sweep's context among the runner's problems.
+CONTEXT_KEY = "sweep"
+
+
+@dataclass(frozen=True)
+class RowJob:
+    """One row as a :func:`~gaitplan.search.runner.run_jobs` job.
+
+    Its "problem" is the sweep's :class:`~gaitplan.sweeps.design.SweepContext`
+    (sent once per worker or chunk); the worker builds the row's Problem from
+    it, caching robots and problems across the rows it runs.
+    """
+
+    problem_key: str
+    row: Row
+
+    def run(self, context: SweepContext) -> RowResult:
+        """The row's optimum."""
+        return compute_row(context, self.row)
 
 
 class _Progress:
@@ -95,58 +116,39 @@ def _compute(
     design: Design,
     todo: Sequence[Row],
     batch: int | None,
-    commit: Callable[[tuple[Row, ...], list[RowResult]], None],
+    commit: Callable[[Row, RowResult], None],
 ) -> None:
-    """Run ``todo`` in batches, calling ``commit`` as each batch finishes."""
-    attempts: dict[str, int] = {}
-    pending: list[tuple[Row, ...]] | None = None
-    while pending is None or pending:
-        with executor_factory() as (executor, workers):
-            if pending is None:
-                pending = batches(todo, batch or default_batch(len(todo), workers))
-            if executor is None:
-                for b in pending:
-                    commit(b, compute_rows(design.context, b))
-                return
-            pending = _submit_all(executor, design, pending, attempts, commit)
+    """Run ``todo`` through the runner, committing each row as it ends.
 
-
-def _submit_all(
-    executor: Executor,
-    design: Design,
-    pending: list[tuple[Row, ...]],
-    attempts: dict[str, int],
-    commit: Callable[[tuple[Row, ...], list[RowResult]], None],
-) -> list[tuple[Row, ...]]:
-    """Submit every batch; commit as they finish. Returns the batches whose worker died
-    when the executor broke (to resubmit on a new one); resubmits at once otherwise."""
-    from concurrent.futures import BrokenExecutor
+    When a worker dies (a broken process pool, a Dask KilledWorker), the rows
+    not yet committed run again on a fresh executor, at most RETRIES times.
+    """
+    from gaitplan.search.runner import run_jobs
 
     lost = lost_worker_errors()
-    futures: dict[Future, tuple[Row, ...]] = {
-        executor.submit(compute_rows, design.context, b): b for b in pending
-    }
-    broken: list[tuple[Row, ...]] = []
-    while futures:
-        finished, _ = wait(futures, return_when=FIRST_COMPLETED)
-        for fut in finished:
-            b = futures.pop(fut)
+    done: set[str] = set()
+
+    def progress(_n: int, _total: int, job: RowJob, result: RowResult) -> None:
+        commit(job.row, result)
+        done.add(job.row.key)
+
+    for attempt in itertools.count(1):
+        remaining = [r for r in todo if r.key not in done]
+        with executor_factory(problems=[design.context]) as (executor, workers):
             try:
-                results = fut.result()
+                run_jobs(
+                    [RowJob(CONTEXT_KEY, r) for r in remaining],
+                    {CONTEXT_KEY: design.context},
+                    executor,
+                    progress=progress,
+                    chunk_size=batch or default_batch(len(remaining), workers),
+                )
+                return
             except lost as exc:
-                key = b[0].key
-                attempts[key] = attempts.get(key, 0) + 1
-                if attempts[key] > RETRIES:
+                if attempt > RETRIES:
                     raise ClusterError(
-                        "sweep", f"a batch lost its worker {attempts[key]} times ({exc})"
+                        "sweep", f"workers kept dying ({attempt} times; last: {exc!r})"
                     ) from None
-                if isinstance(exc, BrokenExecutor):
-                    broken.append(b)
-                else:
-                    futures[executor.submit(compute_rows, design.context, b)] = b
-                continue
-            commit(b, results)
-    return broken
 
 
 def run_sweep(
@@ -181,10 +183,10 @@ def run_sweep(
         computed = 0
         t0 = time.perf_counter()
 
-        def commit(b: tuple[Row, ...], results: list[RowResult]) -> None:
+        def commit(row: Row, result: RowResult) -> None:
             nonlocal computed
-            computed += store.add(b, results)
-            bar.add(len(results))
+            computed += store.add([row], [result])
+            bar.add(1)
 
         if todo:
             _compute(executor_factory, design, todo, batch, commit)
