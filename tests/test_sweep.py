@@ -294,3 +294,14 @@ def test_store_of_another_design_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "holds a sweep of another design" in err and "motors.K_t" in err
     assert (out / STORE_NAME).read_bytes() == before
+
+
+def test_dask_missing_names_the_install_command(monkeypatch):
+    """Without dask[distributed] the Dask executor fails with the command that installs it."""
+    from gaitplan.exceptions import ClusterError
+    from gaitplan.sweeps.executors import dask_executor
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed -> ImportError
+    with pytest.raises(ClusterError, match=r"pip install 'gaitplan\[dask\]'"):
+        with dask_executor(workers=1):
+            pass
