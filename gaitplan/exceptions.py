@@ -57,6 +57,10 @@ class ParameterError(GaitplanError, ValueError):
         super().__init__(f"{field} = {value!r} is invalid: must be {allowed}")
 
 
+class UsageError(GaitplanError, ValueError):
+    """Options that do not go together, or a required one missing (the message says which)."""
+
+
 class RobotModelError(GaitplanError):
     """A robot description (URDF, TOML, example-robot-data name) cannot be used.
 

@@ -148,11 +148,11 @@ def test_cli_rejects_bad_values_before_work(argv, capsys, tmp_path):
 
 
 def test_cli_reports_gaitplan_errors_in_one_line(tmp_path, capsys):
-    """An unwritable output: one line 'gaitplan: error: ...' on stderr, exit 2, no traceback."""
+    """An unwritable output: one line 'gaitplan urdf: error: ...' on stderr, exit 2, no traceback."""
     bad = tmp_path / "missing_dir" / "x.urdf"
     assert main(["urdf", "-o", str(bad)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("gaitplan: error: ") and str(bad) in err
+    assert err.startswith("gaitplan urdf: error: ") and str(bad) in err
     assert err.count("\n") == 1 and "Traceback" not in err
 
 

@@ -5,7 +5,7 @@ parser and sets ``handler`` to a function ``(args) -> int``; adding a subcommand
 is adding its module to :data:`SUBCOMMANDS`. Argument types
 (:mod:`gaitplan.cli.types`) reject bad values before any work starts; a
 :class:`~gaitplan.exceptions.GaitplanError` raised later becomes one line on
-stderr, ``gaitplan: error: ...``, and exit status 2.
+stderr, ``gaitplan <command>: error: ...``, and exit status 2.
 """
 
 from __future__ import annotations

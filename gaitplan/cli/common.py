@@ -9,11 +9,12 @@ from collections.abc import Sequence
 from gaitplan.cli.types import (
     fraction,
     non_negative_float,
+    npz_path,
     open_interval_fraction,
     positive_float,
     positive_int,
 )
-from gaitplan.exceptions import GaitplanError
+from gaitplan.exceptions import GaitplanError, UsageError
 
 EXIT_ERROR = 2
 
@@ -143,6 +144,11 @@ def problem_from_args(args: argparse.Namespace, description=None, robot=None):
     from gaitplan.robot.descriptions import robot_description
     from gaitplan.scoring.problem import ModelOptions
 
+    if args.method == "proposed" and args.eta == 0.0:
+        raise UsageError(
+            "--eta 0 leaves the proposed pattern no allowable ZMP region to move in; "
+            "for the ZMP fixed at the ankle (eta = 0) use --method fixed"
+        )
     options = ModelOptions(
         method=args.method,
         force_convention=args.force_convention,
@@ -203,8 +209,36 @@ def add_speed_argument(p: argparse.ArgumentParser) -> None:
 def add_output_arguments(p: argparse.ArgumentParser, what: str) -> None:
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    o.add_argument("--save", metavar="FILE.npz", help=f"save {what} (lossless .npz)")
+    o.add_argument("--save", type=npz_path, metavar="FILE.npz", help=f"save {what} (lossless .npz)")
     o.add_argument("--csv", metavar="FILE", help=f"write {what}, sampled, as CSV")
+
+
+def save_outputs(result, args: argparse.Namespace) -> list:
+    """Write ``--save`` and ``--csv`` of an EvalResult; the paths written, in order.
+
+    Both are rendered before either is renamed into place, so a failure writing
+    the second (a full disk) removes the first: both files or neither.
+    """
+    from pathlib import Path
+
+    written = []
+    try:
+        if args.save:
+            written.append(result.save(args.save))
+        if args.csv:
+            written.append(result.to_csv(args.csv))
+    except BaseException:
+        for path in written:
+            Path(path).unlink(missing_ok=True)
+        raise
+    return written
+
+
+def report_written(paths: Sequence, args: argparse.Namespace) -> None:
+    """One ``wrote FILE`` line per file written: on stdout, or on stderr under ``--json``."""
+    stream = sys.stderr if getattr(args, "json", False) else sys.stdout
+    for path in paths:
+        print(f"wrote {path}", file=stream)
 
 
 def add_bounds_arguments(p: argparse.ArgumentParser) -> None:
@@ -249,16 +283,51 @@ class Parser(argparse.ArgumentParser):
 
 
 def dispatch(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int:
-    """Parse and run; a GaitplanError is one line and exit 2, Ctrl-C or SIGTERM one line and
-    128 + the signal number (130, 143)."""
+    """Parse ``argv`` and run the chosen handler; returns the exit status.
+
+    No arguments at all print the usage (exit 2). A
+    :class:`~gaitplan.exceptions.GaitplanError` becomes one line on stderr,
+    ``<prog>: error: ...`` with the same prefix as argparse's usage errors
+    (``gaitplan evaluate: error: ...``), and exit status 2; Ctrl-C or SIGTERM one
+    line and 128 + the signal number (130, 143). A reader that closes stdout
+    early (``gaitplan evaluate ... | head -3``) ends the command quietly, with the
+    shell's SIGPIPE status 141.
+    """
     from gaitplan.interrupts import exit_status
 
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv and parser.prog == "gaitplan":
+        parser.print_help(sys.stderr)
+        return EXIT_ERROR
+    prog = parser.prog
     try:
         args = parser.parse_args(argv)
-        return int(args.handler(args))
+        command = getattr(args, "command", None)
+        prog = args.prog = f"{parser.prog} {command}" if command else parser.prog
+        status = int(args.handler(args))
+        sys.stdout.flush()
+        return status
     except GaitplanError as exc:
-        print(f"gaitplan: error: {exc}", file=sys.stderr)
+        print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt as exc:
-        print(f"gaitplan: interrupted ({exc or 'SIGINT'})", file=sys.stderr)
+        print(f"{prog}: interrupted ({exc or 'SIGINT'})", file=sys.stderr)
         return exit_status(exc)
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
+
+
+#: Exit status when stdout's reader went away (128 + SIGPIPE, as the shell reports it).
+EXIT_BROKEN_PIPE = 141
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush cannot fail again."""
+    import os
+
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, sys.stdout.fileno())
+    finally:
+        os.close(devnull)

@@ -11,6 +11,8 @@ from gaitplan.cli.common import (
     check_outputs,
     emit_json,
     problem_from_args,
+    report_written,
+    save_outputs,
 )
 from gaitplan.cli.types import positive_float
 
@@ -40,28 +42,41 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     problem = problem_from_args(args)
     problem.check_com_height(args.com_height)
     result = problem.evaluate(args.speed, args.step_length, args.com_height)
-    if args.save:
-        result.save(args.save)
-    if args.csv:
-        result.to_csv(args.csv)
+    written = save_outputs(result, args)
     if args.json:
         emit_json(result.summary())
     else:
         print(_format_result(result))
+    report_written(written, args)
     return 0
 
 
+#: What each constraint's worst value is, and its unit (docs/model.md, constraints).
+CONSTRAINT_TEXT = {
+    "geometry": ("max |hip - ankle|", "m"),
+    "zmp": ("ZMP distance outside its region (< 0: inside)", "m"),
+    "friction": ("max |horizontal COM acceleration| / g", "-"),
+    "yaw": ("max |yaw moment|", "N m"),
+}
+
+
+def format_constraint(name: str, c) -> str:
+    """One constraint's line: verdict, what the worst value is, with its unit and limit."""
+    what, unit = CONSTRAINT_TEXT.get(name, ("worst", ""))
+    u = f" {unit}" if unit and unit != "-" else ""
+    return (
+        f"  {name:9s} {'ok      ' if c.ok else 'VIOLATED'} {what} {c.worst:.6g}{u} "
+        f"(limit {c.limit:.6g}{u}) at t = {c.time:+.4f} s"
+    )
+
+
 def _format_result(r) -> str:
+    verdict = "feasible" if r.feasible else "INFEASIBLE: " + ", ".join(r.infeasible_because())
     lines = [
         f"robot {r.robot_name}, method {r.options.method}, eta {r.eta:g}",
         f"V = {r.speed:g} m/s, S = {r.step_length:g} m, z_c = {r.com_height:g} m, "
-        f"T = {r.period:.4f} s",
-        f"MSR J = {r.msr:.6g}   E = {r.energy_J:.6g} J per step   "
-        f"{'feasible' if r.feasible else 'INFEASIBLE'}",
+        f"T = {r.period:.4g} s",
+        f"MSR J = {r.msr:.6g}   E = {r.energy_J:.6g} J per step   {verdict}",
     ]
-    for name, c in r.constraints.items():
-        lines.append(
-            f"  {name:9s} {'ok ' if c.ok else 'VIOLATED'} worst {c.worst:.6g} "
-            f"(limit {c.limit:.6g}) at t = {c.time:+.4f} s"
-        )
+    lines += [format_constraint(name, c) for name, c in r.constraints.items()]
     return "\n".join(lines)

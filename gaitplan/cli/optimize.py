@@ -13,6 +13,8 @@ from gaitplan.cli.common import (
     check_outputs,
     emit_json,
     problem_from_args,
+    report_written,
+    save_outputs,
 )
 
 
@@ -36,11 +38,7 @@ def _run_optimize(args: argparse.Namespace) -> int:
     check_outputs(args.save, args.csv)
     problem = problem_from_args(args)
     opt = optimize(problem, args.speed, bounds=bounds_from_args(args, problem))
-    if opt.result is not None:
-        if args.save:
-            opt.result.save(args.save)
-        if args.csv:
-            opt.result.to_csv(args.csv)
+    written = save_outputs(opt.result, args) if opt.result is not None else []
     if args.json:
         out = opt.summary()
         if opt.result is not None:
@@ -52,4 +50,5 @@ def _run_optimize(args: argparse.Namespace) -> int:
         print(format_table([opt]))
         if not opt.feasible:
             print(opt.message)
+    report_written(written, args)
     return 0

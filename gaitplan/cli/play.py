@@ -8,7 +8,7 @@ import time
 from collections.abc import Sequence
 
 from gaitplan.cli.types import fraction, positive_float, positive_int
-from gaitplan.exceptions import GaitplanError, ParameterError, ViewerError
+from gaitplan.exceptions import GaitplanError, UsageError, ViewerError
 from gaitplan.model.params import FootParams, GaitParams
 from gaitplan.model.walk import Walk
 from gaitplan.viz.viewer import RobotVisual, export_html, gait_walk, result_walk, show_walk
@@ -35,7 +35,12 @@ def configure_play_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     gait.add_argument("--speed", type=positive_float, help="V [m/s]")
     gait.add_argument("--step-length", type=positive_float, help="S [m]")
     gait.add_argument("--com-height", type=positive_float, help="z_c [m]")
-    gait.add_argument("--eta", type=fraction, default=FootParams().eta, help="ZMP allowance [0, 1)")
+    gait.add_argument(
+        "--eta",
+        type=fraction,
+        default=None,
+        help=f"ZMP allowance [0, 1) (default {FootParams().eta:g})",
+    )
     gait.add_argument(
         "--robot",
         default=None,
@@ -43,7 +48,9 @@ def configure_play_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentP
         help="the biped: a built-in name (gaitplan robots) or a TOML description "
         "(default: the paper's)",
     )
-    gait.add_argument("--method", choices=tuple(METHODS), default="proposed")
+    gait.add_argument(
+        "--method", choices=tuple(METHODS), default=None, help="COM/ZMP pattern (default proposed)"
+    )
     parser.add_argument(
         "--steps", type=positive_int, default=6, help="steps in the walk (default 6)"
     )
@@ -81,7 +88,20 @@ def _walk_from_args(
 ) -> Walk:
     """The walk to play: from the result file, or from the gait options on the robot's own
     stance width and sole (``foot``, default the paper's sole with ``--eta``)."""
+    gait_options = (
+        ("--speed", args.speed),
+        ("--step-length", args.step_length),
+        ("--com-height", args.com_height),
+        ("--eta", args.eta),
+        ("--method", args.method),
+    )
     if args.result is not None:
+        given = [opt for opt, value in gait_options if value is not None]
+        if given:
+            raise UsageError(
+                f"{', '.join(given)}: a result file ({args.result}) holds its own gait; "
+                "give either the file or the gait options, not both"
+            )
         return result_walk(args.result, n_steps=args.steps, robot_name=visual.robot.model.name)
     missing = [
         opt
@@ -93,16 +113,20 @@ def _walk_from_args(
         if value is None
     ]
     if missing:
-        raise ParameterError(
-            "play",
-            " ".join(missing) + " missing",
-            "a result file or --speed, --step-length and --com-height",
+        raise UsageError(
+            f"missing {', '.join(missing)}: play needs a result file (.npz) or all of "
+            "--speed, --step-length and --com-height"
         )
     gait = GaitParams(
         args.speed, args.step_length, args.com_height, step_width=visual.robot.stance_width
     )
-    foot = foot if foot is not None else FootParams(eta=args.eta)
-    return gait_walk(gait, foot, args.method, n_steps=args.steps)
+    foot = foot if foot is not None else FootParams(eta=_eta(args))
+    return gait_walk(gait, foot, args.method or "proposed", n_steps=args.steps)
+
+
+def _eta(args: argparse.Namespace) -> float:
+    """``--eta``, else the paper's 0.6."""
+    return FootParams().eta if args.eta is None else args.eta
 
 
 def run_play(args: argparse.Namespace, out=None, err=None) -> int:
@@ -116,7 +140,7 @@ def run_play(args: argparse.Namespace, out=None, err=None) -> int:
     try:
         return _play(args, out)
     except GaitplanError as exc:
-        print(f"gaitplan play: error: {exc}", file=err)
+        print(f"{getattr(args, 'prog', 'gaitplan play')}: error: {exc}", file=err)
         return 2
     except KeyboardInterrupt:  # while loading or drawing: nothing is left running
         return 130
@@ -132,7 +156,7 @@ def _play(args: argparse.Namespace, out) -> int:
         description = robot_description(args.robot)
         robot = description.load()
         visual = RobotVisual.load(robot, package_dirs=description.mesh_dirs())
-        foot = description.foot(robot, args.eta)
+        foot = description.foot(robot, _eta(args))
     walk = _walk_from_args(args, visual, foot)
     loop = not args.no_loop
     if args.html is not None:
@@ -145,9 +169,9 @@ def _play(args: argparse.Namespace, out) -> int:
         if viewer.server.skipped:
             used = ", ".join(map(str, viewer.server.skipped))
             print(f"port(s) {used} in use; serving on port {viewer.server.port}", file=out)
-        print(f"open {viewer.url}  (Ctrl-C to stop)", file=out, flush=True)
         deadline = None if args.serve_for is None else time.monotonic() + args.serve_for
-        try:
+        try:  # the URL is printed inside: Ctrl-C once it is shown always ends with status 0
+            print(f"open {viewer.url}  (Ctrl-C to stop)", file=out, flush=True)
             while deadline is None or time.monotonic() < deadline:
                 if not viewer.server.running:
                     raise ViewerError("the meshcat server process ended unexpectedly")
@@ -163,4 +187,5 @@ def play_main(argv: Sequence[str] | None = None) -> int:
         argparse.ArgumentParser(prog="play.py", description="Play a gaitplan walk in meshcat.")
     )
     args = parser.parse_args(argv)
+    args.prog = parser.prog
     return run_play(args)

@@ -204,6 +204,14 @@ class EvalResult:
         """T = S / V [s]."""
         return self.step_length / self.speed
 
+    def infeasible_because(self) -> list[str]:
+        """Why the gait is infeasible: the violated constraints, and ``"msr not finite"``
+        when the energy per metre is not a finite number; empty when it is feasible."""
+        why = [name for name, c in self.constraints.items() if not c.ok]
+        if not math.isfinite(self.msr):
+            why.append("msr not finite")
+        return why
+
     def summary(self) -> dict:
         """JSON-ready scores and parameters (no trajectories)."""
         return {
@@ -217,6 +225,7 @@ class EvalResult:
             "msr": json_number(self.msr),
             "energy_J": json_number(self.energy_J),
             "feasible": bool(self.feasible),
+            "infeasible_because": self.infeasible_because(),
             "constraints": {n: c.as_dict() for n, c in self.constraints.items()},
             "joint_energy_J": {
                 name: {
@@ -583,7 +592,9 @@ class Problem:
         worst = {n: np.asarray(r.worst, dtype=float).reshape(k) for n, r in results.items()}
         time = {n: np.asarray(r.time, dtype=float).reshape(k) for n, r in results.items()}
         margin = {n: _margin(n, results[n], self.foot) for n in CONSTRAINT_NAMES}
-        feasible = np.logical_and.reduce([ok[n] for n in CONSTRAINT_NAMES])
+        # A candidate whose MSR is not finite (e.g. S so small that T underflows) has no
+        # meaningful energy: it is infeasible, whatever the constraints say.
+        feasible = np.logical_and.reduce([ok[n] for n in CONSTRAINT_NAMES]) & np.isfinite(msr)
         return Scores(
             step_length=step.gaits.step_length[:, 0].copy(),
             com_height=step.gaits.com_height[:, 0].copy(),
@@ -648,7 +659,7 @@ class Problem:
             joint_names=self.joint_names,
             msr=float(msr[0]) if reach else math.nan,
             energy_J=float(e_total[0]) if reach else math.nan,
-            feasible=all(c.ok for c in cons.values()),
+            feasible=all(c.ok for c in cons.values()) and bool(np.isfinite(msr[0])),
             constraints=cons,
             joint_heat=energy.heat[0],
             joint_mechanical=energy.mechanical[0],
