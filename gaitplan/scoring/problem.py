@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitplan.exceptions import ParameterError, ResultFileError, UnreachablePoseError
+from gaitplan.exceptions import ParameterError, UnreachablePoseError
 from gaitplan.fileio import atomic_write
 from gaitplan.model.forces import com_force, support_share
 from gaitplan.model.methods import METHODS, make_pattern
@@ -256,22 +256,15 @@ class EvalResult:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> EvalResult:
-        """Read a file written by :meth:`save`."""
-        path = Path(path)
-        if not path.is_file():
-            raise ResultFileError(path, "no such file")
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                meta = json.loads(str(z["meta"]))
-                arrays = {name: z[name] for name in _ARRAYS}
-        except Exception as exc:  # zipfile, ValueError, KeyError, JSON errors
-            raise ResultFileError(path, f"not a gaitplan result file ({exc})") from None
-        if meta.pop("format", None) != "gaitplan.EvalResult/1":
-            raise ResultFileError(path, "not a gaitplan result file (format tag missing)")
-        meta["options"] = ModelOptions(**meta["options"])
-        meta["constraints"] = {n: ConstraintSummary(**c) for n, c in meta["constraints"].items()}
-        meta["joint_names"] = tuple(meta["joint_names"])
-        return cls(**meta, **arrays)
+        """Read a file written by :meth:`save`, every member and field checked first.
+
+        Raises:
+            ResultFileError: not such a file, or a member or field is not what it
+                should be (see :mod:`gaitplan.scoring.resultfile`).
+        """
+        from gaitplan.scoring.resultfile import read_result
+
+        return cls(**read_result(path, cls, _ARRAYS))
 
     def csv_columns(self) -> list[str]:
         """Column names of :meth:`to_csv`."""
