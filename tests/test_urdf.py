@@ -148,7 +148,7 @@ def test_cli_rejects_bad_values_before_work(argv, capsys, tmp_path):
 
 
 def test_cli_reports_gaitplan_errors_in_one_line(tmp_path, capsys):
-    """An unwritable output: one line 'gaitplan urdf: error: ...' on stderr, exit 2, no traceback."""
+    """An unwritable output: one line 'gaitplan urdf: error: ...' on stderr, exit 2."""
     bad = tmp_path / "missing_dir" / "x.urdf"
     assert main(["urdf", "-o", str(bad)]) == 2
     err = capsys.readouterr().err
