@@ -30,10 +30,11 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--robot",
         default=None,
-        metavar="NAME|FILE.toml",
-        help="the biped: a built-in name (see 'gaitplan robots') or a TOML description "
-        "(default: the paper's)",
+        metavar="NAME|FILE.toml|FILE.urdf",
+        help="the biped: a built-in name (see 'gaitplan robots'), a TOML description or a "
+        "URDF file (default: the paper's)",
     )
+    add_sole_arguments(g)
     g.add_argument(
         "--eta",
         type=fraction,
@@ -131,6 +132,52 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_sole_arguments(g) -> None:
+    """``--sole-length`` and ``--sole-width``: the sole of a robot whose URDF has no sole."""
+    for what, letter in (("length", "2a"), ("width", "2b")):
+        g.add_argument(
+            f"--sole-{what}",
+            type=positive_float,
+            default=None,
+            metavar="M",
+            help=f"sole {what} {letter} [m] (default: the robot description's, else the "
+            "footprint of the URDF's foot geometry; required for a URDF without one)",
+        )
+
+
+def description_from_args(args: argparse.Namespace):
+    """The robot description of ``--robot`` with ``--sole-length``/``--sole-width`` applied."""
+    import dataclasses
+
+    from gaitplan.robot.descriptions import robot_description
+
+    description = robot_description(args.robot or "paper")
+    changes = {
+        f"sole_{what}": getattr(args, f"sole_{what}")
+        for what in ("length", "width")
+        if getattr(args, f"sole_{what}", None) is not None
+    }
+    return dataclasses.replace(description, **changes) if changes else description
+
+
+def check_sole(description, robot) -> None:
+    """Refuse a URDF robot whose sole size is known neither from its geometry nor the options.
+
+    Raises:
+        UsageError: naming the missing ``--sole-length``/``--sole-width``.
+    """
+    if description.urdf is None or robot.footprint is not None:
+        return
+    missing = [
+        f"--sole-{w}" for w in ("length", "width") if getattr(description, f"sole_{w}") is None
+    ]
+    if missing:
+        raise UsageError(
+            f"{description.urdf}: the URDF has no foot geometry to take the sole size from; "
+            f"give {' and '.join(missing)} [m]"
+        )
+
+
 def problem_from_args(args: argparse.Namespace, description=None, robot=None):
     """The :class:`~gaitplan.scoring.problem.Problem` that the model options describe.
 
@@ -141,7 +188,6 @@ def problem_from_args(args: argparse.Namespace, description=None, robot=None):
     import dataclasses
 
     from gaitplan.model.params import Limits
-    from gaitplan.robot.descriptions import robot_description
     from gaitplan.scoring.problem import ModelOptions
 
     if args.method == "proposed" and args.eta == 0.0:
@@ -158,9 +204,10 @@ def problem_from_args(args: argparse.Namespace, description=None, robot=None):
         kinematics=args.kinematics,
     )
     if description is None:
-        description = robot_description(args.robot or "paper")
+        description = description_from_args(args)
     if robot is None:
         robot = description.load()
+    check_sole(description, robot)
     leg_joints = {j for leg in robot.legs.values() for j in leg.joint_names}
     motors = description.joint_motors(tuple(j for j in robot.joint_names if j in leg_joints))
     if args.viscous_friction is not None:

@@ -7,6 +7,7 @@ import sys
 import time
 from collections.abc import Sequence
 
+from gaitplan.cli.common import add_sole_arguments, check_sole, description_from_args
 from gaitplan.cli.types import fraction, positive_float, positive_int
 from gaitplan.exceptions import GaitplanError, UsageError, ViewerError
 from gaitplan.model.params import FootParams, GaitParams
@@ -44,10 +45,11 @@ def configure_play_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     gait.add_argument(
         "--robot",
         default=None,
-        metavar="NAME|FILE.toml",
-        help="the biped: a built-in name (gaitplan robots) or a TOML description "
-        "(default: the paper's)",
+        metavar="NAME|FILE.toml|FILE.urdf",
+        help="the biped: a built-in name (gaitplan robots), a TOML description or a URDF "
+        "file (default: the paper's)",
     )
+    add_sole_arguments(gait)
     gait.add_argument(
         "--method", choices=tuple(METHODS), default=None, help="COM/ZMP pattern (default proposed)"
     )
@@ -151,10 +153,9 @@ def _play(args: argparse.Namespace, out) -> int:
     if getattr(args, "robot", None) is None:
         visual = RobotVisual.load()
     else:
-        from gaitplan.robot.descriptions import robot_description
-
-        description = robot_description(args.robot)
+        description = description_from_args(args)
         robot = description.load()
+        check_sole(description, robot)
         visual = RobotVisual.load(robot, package_dirs=description.mesh_dirs())
         foot = description.foot(robot, _eta(args))
     walk = _walk_from_args(args, visual, foot)

@@ -35,6 +35,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
             metavar="X",
             help=f"{help_} (default {getattr(d, name):g})",
         )
+    p.add_argument(
+        "--name",
+        default=None,
+        help="robot name (default paper_biped, with each changed parameter appended)",
+    )
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
     p.set_defaults(handler=_run_urdf)
 
@@ -54,7 +59,7 @@ def _run_urdf(args: argparse.Namespace) -> int:
         mass=args.mass,
     )
     if args.output is None or args.output == "-":
-        sys.stdout.write(paper_biped_urdf(params))
+        sys.stdout.write(paper_biped_urdf(params, args.name))
     else:
-        write_urdf(params, args.output)
+        print(f"wrote {write_urdf(params, args.output, args.name)}")
     return 0

@@ -226,7 +226,7 @@ class Robot:
         """
         xml, source = _read_urdf(urdf)
         _check_inertials(xml, source)
-        _check_joints(xml, source)
+        mimics = _check_joints(xml, source)
         try:
             model = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
         except Exception as exc:  # Pinocchio raises ValueError / RuntimeError
@@ -235,7 +235,7 @@ class Robot:
         q_ref = None
         if srdf is not None:
             q_ref = _reference_configuration(model, source, srdf, reference)
-        return cls.from_model(
+        robot = cls.from_model(
             model,
             source,
             sole_frames=sole_frames,
@@ -245,6 +245,14 @@ class Robot:
             link_geometry=_link_geometry(xml),
             q_ref=q_ref,
         )
+        in_legs = sorted(mimics & {j for leg in robot.legs.values() for j in leg.joint_names})
+        if in_legs:
+            raise RobotModelError(
+                source,
+                f"leg joint {in_legs[0]!r} is a mimic joint; gaitplan needs six independent "
+                "joints a leg (mimic joints elsewhere stay at the reference posture)",
+            )
+        return robot
 
     @classmethod
     def from_model(
@@ -405,16 +413,41 @@ def _check_inertials(xml: str, source: str) -> None:
             )
 
 
-def _check_joints(xml: str, source: str) -> None:
-    """Every joint names existing parent and child links and, if it moves, a non-zero axis."""
+def _check_joints(xml: str, source: str) -> set[str]:
+    """Every joint names existing parent and child links and, if it moves, a non-zero axis;
+    no link has two parents; a mimic joint names an existing joint.
+
+    Returns:
+        The names of the mimic joints (refused later if they are in a leg).
+    """
     root = ET.fromstring(xml)
     links = {link.get("name") for link in root.iter("link")}
+    joint_names = {joint.get("name") for joint in root.findall("joint")}
     kinds = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+    parent_of: dict[str, str] = {}
+    mimics: set[str] = set()
     for joint in root.findall("joint"):
         name = joint.get("name", "?")
         kind = joint.get("type")
         if kind not in kinds:
             raise RobotModelError(source, f"joint {name!r}: unknown type {kind!r}")
+        mimic = joint.find("mimic")
+        if mimic is not None:
+            if mimic.get("joint") not in joint_names:
+                raise RobotModelError(
+                    source, f"joint {name!r} mimics {mimic.get('joint')!r}, which is not a joint"
+                )
+            mimics.add(name)
+        child = joint.find("child")
+        child_link = child.get("link") if child is not None else None
+        if child_link in parent_of:
+            raise RobotModelError(
+                source,
+                f"link {child_link!r} has two parents (joints {parent_of[child_link]!r} and "
+                f"{name!r}); a URDF is a tree",
+            )
+        if child_link is not None:
+            parent_of[child_link] = name
         for end in ("parent", "child"):
             el = joint.find(end)
             link = el.get("link") if el is not None else None
@@ -434,6 +467,7 @@ def _check_joints(xml: str, source: str) -> None:
                 raise RobotModelError(
                     source, f"joint {name!r}: axis {axis.tolist()} is not a non-zero 3-vector"
                 )
+    return mimics
 
 
 def _floats(text: str | None, n: int, default: float = 0.0) -> np.ndarray:
@@ -740,9 +774,9 @@ def _place_soles(
     explicit = sole_frames is not None
     fids = list(legs_by_joint.values())
     names = [model.frames[f].name for f in fids]
-    if sole_offsets is None and all("sole" in n.lower() for n in names):
-        return sole_frames, None
     T_world_trunk = data.oMf[trunk]
+    if sole_offsets is None and all("sole" in n.lower() for n in names):
+        return sole_frames, _footprint_of_feet(model, data, T_world_trunk, fids, link_geometry)
     if not given:  # provisional sides for the offsets and the frame names: +y is left
         ys = [T_world_trunk.actInv(data.oMf[f].translation)[1] for f in fids]
         order = ["left", "right"] if ys[0] > ys[1] else ["right", "left"]
@@ -796,6 +830,33 @@ def _place_soles(
     if sole_frames is None or not isinstance(sole_frames, Mapping):
         return [new["left"], new["right"]], footprint
     return new, footprint
+
+
+def _footprint_of_feet(
+    model: pin.Model, data: pin.Data, T_world_trunk: pin.SE3, fids: list, link_geometry
+) -> tuple[float, float] | None:
+    """(length, width) [m] of the lowest patch of the geometry moving with each sole frame
+    (the links on the sole's joint), the larger of the two feet; None without geometry."""
+    sizes = []
+    for fid in fids:
+        joint = model.frames[fid].parentJoint
+        pts = []
+        for f in model.frames:
+            if f.parentJoint != joint or f.type != pin.FrameType.BODY:
+                continue
+            points = _geometry_points(link_geometry.get(f.name, []))
+            if points is not None:
+                T = T_world_trunk.actInv(data.oMf[model.getFrameId(f.name)])
+                pts.append(points @ T.rotation.T + T.translation)
+        if not pts:
+            return None
+        pts = np.concatenate(pts)
+        patch = pts[pts[:, 2] <= pts[:, 2].min() + FOOTPRINT_TOL]
+        sizes.append(patch[:, :2].max(axis=0) - patch[:, :2].min(axis=0))
+    size = np.max(sizes, axis=0)
+    if min(size) <= 0:
+        return None
+    return float(size[0]), float(size[1])
 
 
 def _find_legs(

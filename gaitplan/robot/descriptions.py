@@ -35,6 +35,7 @@ import dataclasses
 import importlib.metadata
 import os
 import sys
+import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -112,7 +113,9 @@ class RobotDescription:
             raise RobotModelError(self.name, "give either urdf or example_robot_data, not both")
         for name in ("sole_length", "sole_width"):
             value = getattr(self, name)
-            if value is not None and not (isinstance(value, int | float) and value > 0):
+            if value is not None and not (
+                isinstance(value, int | float) and not isinstance(value, bool) and value > 0
+            ):
                 raise ParameterError(name, value, "a length > 0 [m]")
         if not isinstance(self.motor, MotorParams):
             raise ParameterError("motor", self.motor, "a MotorParams")
@@ -273,20 +276,29 @@ def builtin_robots() -> dict[str, RobotDescription]:
 
 
 def robot_description(name_or_path: str | os.PathLike[str]) -> RobotDescription:
-    """A built-in robot by name, or a description from a TOML file.
+    """A built-in robot by name, a description from a TOML file, or a URDF file.
+
+    A ``.urdf`` file is loaded as Pinocchio users load one: its legs, soles and
+    trunk are found from the kinematic tree (as for the built-ins), the sole size
+    from the foot geometry (else give it with ``sole_length``/``sole_width``, the
+    CLI's ``--sole-length``/``--sole-width``).
 
     Raises:
-        RobotModelError: neither a built-in name nor a readable TOML file.
+        RobotModelError: neither a built-in name nor a TOML or URDF file.
     """
     builtins = builtin_robots()
     text = str(name_or_path)
     if text in builtins:
         return builtins[text]
     path = Path(text)
+    if path.suffix.lower() == ".urdf":
+        if not path.is_file():
+            raise RobotModelError(text, "no such URDF file")
+        return RobotDescription(name=path.stem, urdf=str(path))
     if path.suffix == ".toml" or path.is_file():
         return load_description(path)
     raise RobotModelError(
-        text, f"not a built-in robot ({', '.join(builtins)}) nor a .toml description file"
+        text, f"not a built-in robot ({', '.join(builtins)}) nor a .toml or .urdf file"
     )
 
 
@@ -335,6 +347,7 @@ def load_description(path: str | os.PathLike[str]) -> RobotDescription:
         raise RobotModelError(
             src, f"unknown keys {sorted(unknown)}; allowed: {', '.join(sorted(_TOML_KEYS))}"
         )
+    _check_toml_types(src, data)
     base = path.parent
 
     def rel(value: object, key: str) -> str:
@@ -388,6 +401,70 @@ def load_description(path: str | os.PathLike[str]) -> RobotDescription:
         if isinstance(exc, RobotModelError) and exc.source == src:
             raise
         raise RobotModelError(src, str(exc)) from None
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _check_toml_types(src: str, data: dict) -> None:
+    """Refuse a TOML description whose keys have the wrong type, naming the file and key.
+
+    Raises:
+        RobotModelError: a wrong-typed value, or neither ``urdf`` nor ``example_robot_data``.
+    """
+
+    def bad(key: str, expected: str) -> RobotModelError:
+        return RobotModelError(src, f"{key} must be {expected}")
+
+    for key in ("name", "description", "urdf", "example_robot_data", "srdf", "reference",
+                "trunk_frame", "com_frame"):  # fmt: skip
+        if key in data and not isinstance(data[key], str):
+            raise bad(key, "a string")
+    if "urdf" not in data and "example_robot_data" not in data:
+        raise RobotModelError(
+            src, "no urdf (a URDF file) nor example_robot_data (a path in example-robot-data)"
+        )
+    dirs = data.get("package_dirs", [])
+    if not isinstance(dirs, list) or not all(isinstance(d, str) for d in dirs):
+        raise bad("package_dirs", "a list of folders (strings)")
+    if "sole_frames" in data:
+        sf = data["sole_frames"]
+        if isinstance(sf, dict):
+            if set(sf) != {"left", "right"} or not all(isinstance(v, str) for v in sf.values()):
+                raise bad("sole_frames", '{ left = "frame", right = "frame" }')
+        elif not (isinstance(sf, list) and len(sf) == 2 and all(isinstance(v, str) for v in sf)):
+            raise bad("sole_frames", '{ left = "frame", right = "frame" } or two frame names')
+    if "sole_offsets" in data:
+        so = data["sole_offsets"]
+        if not isinstance(so, dict) or not set(so) <= {"left", "right"}:
+            raise bad("sole_offsets", "{ left = [x, y, z], right = [x, y, z] } [m]")
+        for side, v in so.items():
+            if not (isinstance(v, list) and len(v) == 3 and all(_is_number(x) for x in v)):
+                raise bad(f"sole_offsets.{side}", "three numbers [x, y, z] [m]")
+    if "closed_form" in data and not isinstance(data["closed_form"], bool):
+        raise bad("closed_form", "true or false")
+    sole = data.get("sole", {})
+    if not isinstance(sole, dict):
+        raise bad("sole", "a table with length and width [m]")
+    for key in ("length", "width"):
+        if key in sole and not (_is_number(sole[key]) and sole[key] > 0):
+            raise bad(f"sole.{key}", "a number > 0 [m]")
+    motors = data.get("motors", {})
+    if not isinstance(motors, dict):
+        raise bad("motors", "a table of per-joint tables ([motors.<joint>])")
+    hints = typing.get_type_hints(MotorParams)
+    for where, values in [("motor", data.get("motor", {}))] + [
+        (f"motors.{joint}", v) for joint, v in motors.items()
+    ]:
+        if not isinstance(values, dict):
+            raise bad(where, "a table of motor fields")
+        for key, value in values.items():
+            hint = hints.get(key)
+            if hint is float and not _is_number(value):
+                raise bad(f"{where}.{key}", "a number")
+            if hint in (str, bool) and not isinstance(value, hint):
+                raise bad(f"{where}.{key}", "a string" if hint is str else "true or false")
 
 
 def _motor(values: object, base: MotorParams, src: str, where: str) -> MotorParams:

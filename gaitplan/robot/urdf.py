@@ -22,6 +22,7 @@ only for display.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -77,16 +78,32 @@ def trunk_inertia(params: BipedParams) -> np.ndarray:
     return np.diag([m * (y * y + z * z) / 12, m * (x * x + z * z) / 12, m * (x * x + y * y) / 12])
 
 
-def paper_biped_urdf(params: BipedParams | None = None) -> str:
+def variant_name(params: BipedParams | None = None) -> str:
+    """The robot name of a variant: ``paper_biped``, then each changed parameter and value
+    (``paper_biped_thigh0.35_shank0.35_mass50``), so variants are told apart."""
+    p = params if params is not None else BipedParams()
+    paper = BipedParams()
+    changed = [
+        f"{f.name}{getattr(p, f.name):g}"
+        for f in dataclasses.fields(BipedParams)
+        if getattr(p, f.name) != getattr(paper, f.name)
+    ]
+    return "_".join([ROBOT_NAME, *changed])
+
+
+def paper_biped_urdf(params: BipedParams | None = None, name: str | None = None) -> str:
     """The URDF text of the paper's biped for ``params`` (default: paper table 1).
 
     Args:
         params: Lengths [m] and mass [kg] of the robot.
+        name: The robot's name (default :func:`variant_name`: ``paper_biped`` for
+            the paper's table 1).
 
     Returns:
-        The URDF XML as a string (robot name ``paper_biped``).
+        The URDF XML as a string.
     """
     p = params if params is not None else BipedParams()
+    name = variant_name(p) if name is None else name
     grey = _material("grey", (0.6, 0.6, 0.65, 1.0))
     blue = _material("blue", (0.2, 0.35, 0.8, 1.0))
     dark = _material("dark", (0.15, 0.15, 0.15, 1.0))
@@ -171,17 +188,17 @@ def paper_biped_urdf(params: BipedParams | None = None) -> str:
                 origin=_translation((0.0, 0.0, -p.ankle_offset)),
             )
         )
-    robot = yourdfpy.Robot(
-        name=ROBOT_NAME, links=links, joints=joints, materials=[grey, blue, dark]
-    )
+    robot = yourdfpy.Robot(name=name, links=links, joints=joints, materials=[grey, blue, dark])
     urdf = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
     root = ET.fromstring(urdf.write_xml_string())
     ET.indent(root, space="  ")
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def write_urdf(params: BipedParams | None, path: str | os.PathLike[str]) -> Path:
-    """Write :func:`paper_biped_urdf` ``(params)`` to ``path`` atomically (temp file + rename).
+def write_urdf(
+    params: BipedParams | None, path: str | os.PathLike[str], name: str | None = None
+) -> Path:
+    """Write :func:`paper_biped_urdf` ``(params, name)`` to ``path`` atomically.
 
     Returns:
         The path written.
@@ -189,4 +206,4 @@ def write_urdf(params: BipedParams | None, path: str | os.PathLike[str]) -> Path
     Raises:
         ResultFileError: If the file cannot be written.
     """
-    return write_text_atomic(path, paper_biped_urdf(params))
+    return write_text_atomic(path, paper_biped_urdf(params, name))
