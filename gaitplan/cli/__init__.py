@@ -12,12 +12,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from gaitplan.cli import evaluate, optimize, play, robots, run, sweep, urdf
+from gaitplan.cli import evaluate, export, optimize, play, robots, run, sweep, urdf
 from gaitplan.cli.common import Parser, dispatch
 from gaitplan.cli.run import run_main
 
 #: Every subcommand's module, in the order ``--help`` lists them.
-SUBCOMMANDS = (evaluate, optimize, run, urdf, play, robots, sweep)
+SUBCOMMANDS = (evaluate, optimize, run, urdf, play, robots, sweep, export)
 
 
 def get_argument_parser() -> Parser:

@@ -1,0 +1,107 @@
+"""``gaitplan export``: a walk of N steps at a controller rate, as CSV and .npz."""
+
+from __future__ import annotations
+
+import argparse
+
+from gaitplan.cli.common import (
+    add_model_arguments,
+    check_sole,
+    description_from_args,
+    problem_from_args,
+    report_written,
+)
+from gaitplan.cli.types import positive_float, positive_int
+from gaitplan.exceptions import ResultFileError, UsageError
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "export",
+        help="a walk of N steps at a controller rate: DIR/walk.csv and DIR/walk.npz",
+        description="Build a walk of N steps from one gait (the options of evaluate, or a "
+        "saved result .npz) by the mirror symmetry of the model, resampled at the "
+        "controller rate, and write DIR/walk.csv (the step CSV's columns) and DIR/walk.npz "
+        "(the same arrays and q_full, the whole-body configuration in Pinocchio's order for "
+        "the robot with a free-flyer root).",
+    )
+    p.add_argument(
+        "result", nargs="?", help="a saved result (.npz from evaluate --save or run_opt.py)"
+    )
+    p.add_argument("--speed", type=positive_float, metavar="V", help="mean forward speed [m/s]")
+    p.add_argument("--step-length", type=positive_float, metavar="S", help="step length [m]")
+    p.add_argument("--com-height", type=positive_float, metavar="Z", help="COM height z_c [m]")
+    add_model_arguments(p)
+    e = p.add_argument_group("export")
+    e.add_argument(
+        "--steps", type=positive_int, default=6, metavar="N", help="steps in the walk (default 6)"
+    )
+    e.add_argument(
+        "--rate",
+        type=positive_float,
+        default=1000.0,
+        metavar="HZ",
+        help="controller rate [Hz] (default 1000)",
+    )
+    e.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    p.set_defaults(handler=_run_export)
+
+
+def _run_export(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from gaitplan.export import controller_walk
+    from gaitplan.scoring.problem import EvalResult
+
+    out = Path(args.out)
+    gait = [("--speed", args.speed), ("--step-length", args.step_length),
+            ("--com-height", args.com_height)]  # fmt: skip
+    if args.result is not None:
+        given = [opt for opt, value in gait if value is not None]
+        if given:
+            raise UsageError(
+                f"{', '.join(given)}: a result file ({args.result}) holds its own gait; "
+                "give either the file or the gait options, not both"
+            )
+    elif any(value is None for _, value in gait):
+        missing = [opt for opt, value in gait if value is None]
+        raise UsageError(
+            f"missing {', '.join(missing)}: export needs a result file (.npz) or all of "
+            "--speed, --step-length and --com-height"
+        )
+    _check_out(out)
+    if args.result is not None:
+        result = EvalResult.load(args.result)
+        description = description_from_args(args)
+        robot = description.load()
+        check_sole(description, robot)
+        if result.robot_name != robot.model.name:
+            raise ResultFileError(
+                args.result,
+                f"was computed for robot {result.robot_name!r}, not {robot.model.name!r} "
+                "(give its --robot)",
+            )
+        kinematics = result.options.kinematics
+    else:
+        problem = problem_from_args(args)
+        problem.check_com_height(args.com_height)
+        result = problem.evaluate(args.speed, args.step_length, args.com_height)
+        robot, kinematics = problem.robot, problem.options.kinematics
+    walk = controller_walk(result, robot, n_steps=args.steps, rate=args.rate,
+                           kinematics=kinematics)  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    report_written(walk.write(out), args)
+    return 0
+
+
+def _check_out(out) -> None:
+    """Refuse, before any work, an output folder that cannot be created or written."""
+    import os
+
+    existing = out.resolve()
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ResultFileError(out, f"{existing} is not a folder")
+    if not os.access(existing, os.W_OK):
+        raise ResultFileError(out, f"folder {existing} is not writable")
