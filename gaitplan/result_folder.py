@@ -4,9 +4,9 @@ A run writes into a staging folder beside its output folder ``OUT`` (same
 parent, hence the same filesystem), then swaps the two in one step:
 ``renameat2(RENAME_EXCHANGE)`` on Linux, through ctypes (a plain rename when
 ``OUT`` does not exist yet), and deletes the previous run. Whatever instant a
-run is interrupted at (SIGINT, SIGTERM, SIGKILL, a power cut after the
-rename), ``OUT`` holds the complete previous run or the complete new one,
-never a mix and never a file left from an older run. Where the exchange is not
+run is interrupted at (SIGINT, SIGTERM, SIGKILL; a power cut, the files and the
+rename being fsynced), ``OUT`` holds the complete previous run or the complete
+new one, never a mix and never a file left from an older run. Where the exchange is not
 available (not Linux, a filesystem without it) the swap is two renames, and an
 interruption between them leaves ``OUT`` absent with the previous run kept
 beside it as ``.OUT.old-*``.
@@ -35,7 +35,6 @@ import hashlib
 import json
 import os
 import shutil
-import signal
 import sys
 import tempfile
 import time
@@ -50,8 +49,6 @@ MANIFEST = "manifest.json"
 #: Files that mark a folder as a gaitplan run written before manifests existed.
 _LEGACY_MARKERS = ("settings.json", "summary.json")
 
-#: Signals held while a run swaps its folder in.
-_HELD = frozenset({signal.SIGINT, signal.SIGTERM})
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
 
@@ -60,16 +57,14 @@ def checkpoint(point: str) -> None:
     """The testing hook: hold here when ``GAITPLAN_HOLD_AT`` names ``point``.
 
     Writes the file ``GAITPLAN_HOLD_FILE`` (its content: ``point``) and waits
-    until a signal ends the process or its handler raises (SIGINT, SIGTERM). Where
-    those signals are held (during the swap), one that arrives ends the wait and
-    acts when the swap is done.
+    until a signal ends the process or its handler raises (SIGINT, SIGTERM).
     """
     if os.environ.get("GAITPLAN_HOLD_AT") != point:
         return
     marker = os.environ.get("GAITPLAN_HOLD_FILE")
     if marker:
         Path(marker).write_text(point)
-    while not signal.sigpending() & _HELD:
+    while True:  # short sleeps: a handler runs between them, whichever thread got the signal
         time.sleep(0.02)
 
 
@@ -231,7 +226,9 @@ class ResultFolder:
     def commit(self, command: str = "") -> list[Path]:
         """Write the manifest, swap the staging folder in as ``OUT``, delete the previous run.
 
-        SIGINT and SIGTERM are held while the swap and the deletion run.
+        An exception at any point (a signal's) leaves ``OUT`` whole: before the
+        swap the previous run, after it the new one (the staging path then holds
+        the previous run, which :meth:`discard` removes).
 
         Returns:
             The files of the run, at their final paths.
@@ -257,12 +254,8 @@ class ResultFolder:
         except OSError as exc:
             raise ResultFileError(self.out, f"cannot write the run ({exc.strerror})") from None
         checkpoint("before_commit")
-        old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
-        try:
-            self._swap()
-            self._committed = True
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
+        self._swap()
+        self._committed = True
         return [self.out / rel for rel in [*digests, MANIFEST]]
 
     def _swap(self) -> None:

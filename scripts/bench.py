@@ -6,12 +6,21 @@ convergence criterion):
 
 * one candidate on the fast path, as the optimiser scores it (batched over
   ``--batch`` candidates; per-candidate median), and alone;
-* one candidate on the per-sample Pinocchio reference path;
+* one candidate on a fair per-sample Pinocchio loop: given the pattern's
+  samples and q from the closed form, per sample one ``computeJointJacobians``
+  (and the frame placements), then per leg the 6x6 relative Jacobian, one
+  6x6 solve for qdot and tau = J^T [w F; 0]; then the motor power and its
+  integral. Its MSR must agree with the fast path's to 1e-9 (asserted);
+* one candidate on the per-sample Pinocchio reference path (a Newton IK per
+  sample, what ``--kinematics reference`` does);
 * the whole main job (``scripts/run_opt.py`` with its defaults, in a fresh
   process, writing to a temporary folder).
 
-``--json`` prints one JSON object with at least candidate_ms,
-reference_candidate_ms, speedup and main_job_s.
+``speedup`` and ``speedup_single`` are the fair loop's time over the fast
+path's, batched and for a lone candidate. ``--json`` prints one JSON object
+with candidate_ms, single_candidate_ms, fair_loop_candidate_ms,
+reference_candidate_ms, speedup, speedup_single, talos_candidate_ms and
+main_job_s.
 """
 
 from __future__ import annotations
@@ -26,8 +35,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
+from gaitplan.robot.kinematics import configuration
+from gaitplan.scoring.energy import integrate, specific_resistance, supply_power
 from gaitplan.scoring.problem import ModelOptions, Problem
+
+#: Agreement of the fair loop's MSR with the fast path's that the bench asserts [-].
+FAIR_LOOP_RTOL = 1e-9
 
 
 def _median_ms(fn, repeat: int, per: int = 1) -> float:
@@ -38,6 +53,44 @@ def _median_ms(fn, repeat: int, per: int = 1) -> float:
         fn()
         times.append((time.perf_counter() - t0) / per)
     return statistics.median(times) * 1e3
+
+
+def fair_loop(problem: Problem, speed: float, step_length: float, com_height: float):
+    """A function running the fair per-sample Pinocchio loop on one candidate; it returns MSR.
+
+    The pattern's samples and the leg angles q come from the fast path's closed
+    form (``problem.evaluate``), outside the timed function.
+    """
+    r = problem.evaluate(speed, step_length, com_height)
+    robot, model = problem.robot, problem.robot.model
+    data = model.createData()
+    legs = [(robot.legs["left"], r.left_sole_vel, r.w_support), (robot.legs["right"],
+            r.right_sole_vel, 1.0 - r.w_support)]  # fmt: skip
+    cols = {leg.name: [r.joint_names.index(j) for j in leg.joint_names] for leg, _, _ in legs}
+    q_full = configuration(robot, r.com, {leg.name: r.q[:, cols[leg.name]] for leg, _, _ in legs})
+    coeffs = problem.coeffs
+    zeros = np.zeros(3)
+
+    def run() -> float:
+        qd = np.empty_like(r.q)
+        tau = np.empty_like(r.q)
+        for k in range(r.t.size):
+            pin.computeJointJacobians(model, data, q_full[k])
+            pin.updateFramePlacements(model, data)
+            c = data.oMf[robot.com_frame].translation
+            for leg, sole_vel, share in legs:
+                J_sole = pin.getFrameJacobian(model, data, leg.sole_frame, pin.WORLD)
+                J_sole = J_sole[:, list(leg.v_idx)]
+                J = -J_sole
+                J[:3] += np.cross(c, J_sole[3:].T).T
+                v = np.concatenate([r.com_vel[k] - sole_vel[k], zeros])
+                qd[k, cols[leg.name]] = np.linalg.solve(J, v)
+                tau[k, cols[leg.name]] = J.T @ np.concatenate([share[k] * r.force[k], zeros])
+        power = supply_power(tau, qd, coeffs, problem.options.regeneration)
+        energy = integrate(power, r.t)
+        return float(specific_resistance(energy, robot.mass, problem.gravity, step_length))
+
+    return run
 
 
 def bench_candidates(batch: int, repeat: int) -> dict:
@@ -51,8 +104,13 @@ def bench_candidates(batch: int, repeat: int) -> dict:
     a = fast.score(V, S[:3], z[:3]).msr
     b = ref.score(V, S[:3], z[:3]).msr
     agreement = float(np.max(np.abs(a - b) / b))
+    loops = [fair_loop(fast, V, S[i], z[i]) for i in range(3)]
+    fair = float(np.max([abs(loop() - m) / m for loop, m in zip(loops, a, strict=True)]))
+    if not fair <= FAIR_LOOP_RTOL:
+        raise AssertionError(f"fair loop MSR differs from the fast path's by {fair:.1e}")
     batched = _median_ms(lambda: fast.score(V, S, z), repeat, per=batch)
     single = _median_ms(lambda: fast.score(V, S[:1], z[:1]), repeat)
+    fair_ms = _median_ms(loops[0], max(3, repeat // 3))
     reference = _median_ms(lambda: ref.score(V, S[:1], z[:1]), max(3, repeat // 5))
     n = fast.evaluate(V, S[0], z[0]).t.size
     return {
@@ -60,9 +118,12 @@ def bench_candidates(batch: int, repeat: int) -> dict:
         "batch": batch,
         "candidate_ms": batched,
         "single_candidate_ms": single,
+        "fair_loop_candidate_ms": fair_ms,
         "reference_candidate_ms": reference,
-        "speedup": reference / batched,
-        "speedup_single": reference / single,
+        "speedup": fair_ms / batched,
+        "speedup_single": fair_ms / single,
+        "speedup_vs_reference": reference / batched,
+        "fair_loop_vs_fast_max_rel_msr_diff": fair,
         "fast_vs_reference_max_rel_msr_diff": agreement,
     }
 
@@ -116,9 +177,16 @@ def main(argv=None) -> int:
             f"fast path, batched x{out['batch']}: {out['candidate_ms']:.3f} ms per candidate "
             f"(alone: {out['single_candidate_ms']:.3f} ms)"
         )
-        print(f"reference path (per-sample Pinocchio): {out['reference_candidate_ms']:.2f} ms")
         print(
-            f"speedup: {out['speedup']:.0f}x batched, {out['speedup_single']:.1f}x alone "
+            f"fair per-sample Pinocchio loop: {out['fair_loop_candidate_ms']:.2f} ms "
+            f"(MSR agrees with the fast path to {out['fair_loop_vs_fast_max_rel_msr_diff']:.1e})"
+        )
+        print(
+            f"speedup over the fair loop: {out['speedup']:.0f}x batched, "
+            f"{out['speedup_single']:.1f}x alone"
+        )
+        print(
+            f"reference path (Newton IK per sample): {out['reference_candidate_ms']:.2f} ms "
             f"(MSR agree to {out['fast_vs_reference_max_rel_msr_diff']:.1e})"
         )
         print(

@@ -1,4 +1,4 @@
-"""Tests of the paper's studies (gaitplan.studies.paper) and scripts/reproduce_paper.py."""
+"""Tests of the paper's studies (gaitplan.studies) and scripts/reproduce_paper.py."""
 
 from __future__ import annotations
 
@@ -13,7 +13,23 @@ import numpy as np
 import pytest
 
 from gaitplan.scoring.problem import CONSTRAINT_NAMES, ModelOptions, Problem
-from gaitplan.studies import paper as st
+from gaitplan.studies.jobs import SCRelaxedProblem, StudyPlan, plan_reading, plan_sensitivity
+from gaitplan.studies.records import Fig5Study, OptimumRecord
+from gaitplan.studies.report import extract_data, render_report
+from gaitplan.studies.reproduction import REPORT_NAME
+from gaitplan.studies.settings import READINGS, StudySettings
+from gaitplan.studies.summary import round_floats
+from gaitplan.studies.verdicts import (
+    FAILS,
+    HOLDS,
+    PARTLY,
+    claim1_verdict,
+    claim2_verdict,
+    claim3_verdict,
+    claim4_verdict,
+    fig5_numbers,
+    single_interior_minimum,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "reproduce_paper.py"
@@ -65,32 +81,40 @@ def test_quick_run_writes_every_promised_file(quick_run):
         "fig8_methods.csv",
         "optima.json",
     ]
-    for reading in st.READINGS:
+    for reading in READINGS:
         for name in per_reading:
             f = out / reading / name
             assert f.is_file() and f.stat().st_size > 0, f
-    for name in ("sensitivity.csv", "sensitivity.json", "summary.json"):
+    for name in ("sensitivity.csv", "sensitivity.json", "summary.json", REPORT_NAME):
         assert (out / name).is_file(), name
     assert doc.is_file()
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".out.")]
+    manifest = json.loads((out / "manifest.json").read_text())
+    on_disk = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()}
+    assert on_disk == set(manifest["files"]) | {"manifest.json"}
     summary = json.loads((out / "summary.json").read_text())
     for reading, r in summary["readings"].items():
         for name in r["files"].values():
             assert (out / reading / name).is_file(), name
 
 
-def test_report_is_what_the_generator_makes_from_the_data(quick_run, script):
-    """The report equals render_report of the summary.json the run wrote, its embedded data is
-    that summary, and every figure it links exists relative to the report."""
+@pytest.mark.parametrize("where", ["in_out", "doc"])
+def test_report_is_what_the_generator_makes_from_the_data(quick_run, where):
+    """Both reports (the one in the output folder and the --doc copy in another folder) are
+    render_report of the summary.json the run wrote, with the figures' path relative to where
+    each report is; the embedded data is that summary, and every linked figure exists."""
     _, out, doc = quick_run
-    text = doc.read_text()
+    report = out / REPORT_NAME if where == "in_out" else doc
+    text = report.read_text()
     summary = json.loads((out / "summary.json").read_text())
-    assert script.render_report(summary) == text
-    assert script.extract_data(text) == summary
+    prefix = "." if where == "in_out" else "../out"
+    assert render_report(summary, prefix) == text
+    data = extract_data(text)
+    assert data.pop("fig_prefix") == prefix and data == summary
     links = [line.split("](")[1].split(")")[0] for line in text.splitlines() if "](" in line]
     assert links
     for link in links:
-        assert (doc.parent / link).is_file(), link
+        assert (report.parent / link).is_file(), link
 
 
 def test_report_tables_agree_with_the_csv_files(quick_run):
@@ -114,14 +138,15 @@ def test_committed_report_is_generated_by_a_full_default_run(script):
     """docs/reproduction.md is exactly what the generator makes from the data embedded in it,
     and that data comes from a default-resolution run (the settings of StudySettings())."""
     text = DOC.read_text()
-    data = script.extract_data(text)
-    assert script.render_report(data) == text
+    data = extract_data(text)
+    assert render_report(data, data["fig_prefix"]) == text
+    assert data["fig_prefix"] == "reproduction"
     assert data["quick"] is False
-    defaults = script._round(asdict(st.StudySettings()))
+    defaults = round_floats(asdict(StudySettings()))
     for key in ("fig6_speeds", "fig7_etas", "fig8_speeds", "map_shape", "grid_shape", "sens_F_v"):
         assert data["settings"][key] == defaults[key], key
     assert "--quick" not in data["command"]
-    assert set(data["readings"]) == set(st.READINGS)
+    assert set(data["readings"]) == set(READINGS)
 
 
 @pytest.mark.parametrize("kind", ["file_as_parent", "out_is_file"])
@@ -160,7 +185,7 @@ def test_sc_relaxed_problem_only_drops_sc(paper_robot):
     and so can only enlarge the feasible set; a natural-ZMP step longer than 0.15 m breaks SC
     (its smoothed ZMP leaves the AZR at touch-down) but passes when SC is relaxed."""
     p = Problem(robot=paper_robot, options=ModelOptions(method="natural1"))
-    relaxed = st.SCRelaxedProblem.of(p)
+    relaxed = SCRelaxedProblem.of(p)
     S = np.array([0.1, 0.25, 0.3, 0.6])
     z = np.array([0.8, 0.75, 0.7, 0.6])
     a, b = p.score(1.0, S, z), relaxed.score(1.0, S, z)
@@ -177,13 +202,13 @@ def test_sc_relaxed_problem_only_drops_sc(paper_robot):
 # ------------------------------------------------------------------- verdicts
 
 
-def _rec(S: float, z: float, msr: float, binding=()) -> st.OptimumRecord:
+def _rec(S: float, z: float, msr: float, binding=()) -> OptimumRecord:
     nan = np.full(12, np.nan)
-    return st.OptimumRecord("proposed", "sc", 0.4, 0.6, True, S, z, msr, 1.0, tuple(binding),
+    return OptimumRecord("proposed", "sc", 0.4, 0.6, True, S, z, msr, 1.0, tuple(binding),
                             -0.01, (), nan, nan, nan, nan)  # fmt: skip
 
 
-def _paper_like_map(friction_cut: bool = False) -> st.Fig5Study:
+def _paper_like_map(friction_cut: bool = False) -> Fig5Study:
     """A map shaped as the paper describes: reach (GC) limits S at large z_c, YML at small z_c,
     J a bowl with its minimum at (0.3, 0.5) inside the region."""
     S = np.linspace(0.05, 1.0, 40)
@@ -199,36 +224,36 @@ def _paper_like_map(friction_cut: bool = False) -> st.Fig5Study:
     xz = np.linspace(0.35, 0.85, 61)
     mS = np.where(xs <= 0.63, (xs - 0.3) ** 2 + 0.1, np.nan)
     mz = np.where(xz <= 0.80, (xz - 0.5) ** 2 + 0.1, np.nan)
-    return st.Fig5Study(0.4, S, Z, msr, feas, ok, _rec(0.3, 0.5, 0.1), xs, mS, xz, mz)
+    return Fig5Study(0.4, S, Z, msr, feas, ok, _rec(0.3, 0.5, 0.1), xs, mS, xz, mz)
 
 
 def test_claim1_verdict_on_a_paper_like_map():
     """A region cut by GC at large S and z_c and by YML at large S and small z_c, FFL slack,
     and J with one interior minimum along both slices, satisfies claim 1; the same map with
     FFL cutting the region or with J falling to the edge of its slice satisfies it only partly."""
-    good = st.claim1_verdict(st.fig5_numbers(_paper_like_map()))
-    assert good.verdict == st.HOLDS, good.checks
-    ffl = st.claim1_verdict(st.fig5_numbers(_paper_like_map(friction_cut=True)))
-    assert ffl.verdict == st.PARTLY and not ffl.checks["FFL never binds"]
+    good = claim1_verdict(fig5_numbers(_paper_like_map()))
+    assert good.verdict == HOLDS, good.checks
+    ffl = claim1_verdict(fig5_numbers(_paper_like_map(friction_cut=True)))
+    assert ffl.verdict == PARTLY and not ffl.checks["FFL never binds"]
     f = _paper_like_map()
-    edge = st.Fig5Study(**{**f.__dict__, "slice_S_msr": np.where(np.isfinite(f.slice_S_msr),
+    edge = Fig5Study(**{**f.__dict__, "slice_S_msr": np.where(np.isfinite(f.slice_S_msr),
                                                                   -f.slice_S, np.nan)})  # fmt: skip
-    v = st.claim1_verdict(st.fig5_numbers(edge))
-    assert v.verdict == st.PARTLY and not v.checks["single interior minimum along S"]
+    v = claim1_verdict(fig5_numbers(edge))
+    assert v.verdict == PARTLY and not v.checks["single interior minimum along S"]
 
 
 def test_single_interior_minimum():
     """A parabola has one interior minimum; a monotone curve has its minimum at the end; a
     curve with two dips has two minima; only the feasible stretch around the optimum counts."""
     x = np.linspace(0, 1, 21)
-    assert st.single_interior_minimum(x, (x - 0.4) ** 2, 0.4)["interior"]
-    mono = st.single_interior_minimum(x, x, 0.0)
+    assert single_interior_minimum(x, (x - 0.4) ** 2, 0.4)["interior"]
+    mono = single_interior_minimum(x, x, 0.0)
     assert mono["single"] and not mono["interior"] and mono["argmin"] == 0.0
-    two = st.single_interior_minimum(x, np.cos(4 * np.pi * x), 0.5)
+    two = single_interior_minimum(x, np.cos(4 * np.pi * x), 0.5)
     assert not two["single"]
     y = (x - 0.4) ** 2
     y[12] = np.nan  # an infeasible gap: the part beyond it is another stretch
-    d = st.single_interior_minimum(x, y, 0.4)
+    d = single_interior_minimum(x, y, 0.4)
     assert d["hi"] == pytest.approx(x[11]) and d["interior"]
 
 
@@ -238,11 +263,11 @@ def test_claim2_verdict():
     V = np.round(np.arange(0.1, 2.01, 0.1), 10)
     J = (V - 1.7) ** 2 + 0.2
     S, z = 0.2 + 0.2 * V, 0.8 - 0.1 * V
-    assert st.claim2_verdict(V, J, S, z).verdict == st.HOLDS
-    flat = st.claim2_verdict(V, 1 / V, np.full(V.size, 0.05), np.full(V.size, 0.84))
-    assert flat.verdict == st.FAILS and flat.numbers["best_speed"] == pytest.approx(2.0)
-    part = st.claim2_verdict(V, J, S[::-1], z)
-    assert part.verdict == st.PARTLY and not part.checks["S* grows with V"]
+    assert claim2_verdict(V, J, S, z).verdict == HOLDS
+    flat = claim2_verdict(V, 1 / V, np.full(V.size, 0.05), np.full(V.size, 0.84))
+    assert flat.verdict == FAILS and flat.numbers["best_speed"] == pytest.approx(2.0)
+    part = claim2_verdict(V, J, S[::-1], z)
+    assert part.verdict == PARTLY and not part.checks["S* grows with V"]
 
 
 def test_claim3_verdict():
@@ -250,13 +275,13 @@ def test_claim3_verdict():
     falling by 40 % is only 'partly' (not about 18 %); an infeasible eta = 0 takes the SC-relaxed
     value as the reference of the saving."""
     eta = np.round(np.arange(0, 0.81, 0.1), 10)
-    v = st.claim3_verdict(eta, 1 - 0.25 * eta)
-    assert v.verdict == st.HOLDS and v.numbers["saving"] == pytest.approx(0.2)
-    assert st.claim3_verdict(eta, 1 + eta).verdict == st.FAILS
-    assert st.claim3_verdict(eta, 1 - 0.5 * eta).verdict == st.PARTLY
+    v = claim3_verdict(eta, 1 - 0.25 * eta)
+    assert v.verdict == HOLDS and v.numbers["saving"] == pytest.approx(0.2)
+    assert claim3_verdict(eta, 1 + eta).verdict == FAILS
+    assert claim3_verdict(eta, 1 - 0.5 * eta).verdict == PARTLY
     J = 1 - 0.25 * eta
     J[0] = np.nan
-    w = st.claim3_verdict(eta, J, 1.0)
+    w = claim3_verdict(eta, J, 1.0)
     assert w.numbers["eta0_sc_relaxed"] and w.numbers["saving"] == pytest.approx(0.2)
 
 
@@ -267,12 +292,41 @@ def test_claim4_verdict():
     V = np.round(np.arange(0.4, 1.71, 0.1), 10)
     base = 1 / V
     prop = base * (0.7 + 0.1 * V)  # margin 0.3 - 0.1 V: larger at low speed
-    assert st.claim4_verdict(V, prop, base, 1.1 * base).verdict == st.HOLDS
-    assert st.claim4_verdict(V, 1.2 * base, base, base).verdict == st.FAILS
+    assert claim4_verdict(V, prop, base, 1.1 * base).verdict == HOLDS
+    assert claim4_verdict(V, 1.2 * base, base, base).verdict == FAILS
     grow = base * (0.95 - 0.1 * V)
-    g = st.claim4_verdict(V, grow, base, base)
-    assert g.verdict == st.PARTLY and not g.checks["margin larger at low speed"]
+    g = claim4_verdict(V, grow, base, base)
+    assert g.verdict == PARTLY and not g.checks["margin larger at low speed"]
     b2 = base.copy()
     b2[0] = np.nan
-    n = st.claim4_verdict(V, prop, b2, b2)
+    n = claim4_verdict(V, prop, b2, b2)
     assert n.checks["beats both baselines at every V"] and math.isnan(n.numbers["margin"][0])
+
+
+# ------------------------------------------------------------------- the plan
+
+
+def test_plan_runs_equal_work_once_and_builds_each_problem_from_its_key(paper_robot):
+    """Planning both readings and the sensitivity table keeps each distinct job once; the
+    sensitivity row of the base F_v and regeneration shares every job of the default reading
+    (its map included), so it adds none; each problem is the base with its key's changes."""
+    cfg = StudySettings.quick()
+    base = Problem(robot=paper_robot)
+    alone = StudyPlan(base, cfg)
+    plan_reading(alone, "default")
+    n_default = len(alone.jobs)
+    plan = StudyPlan(base, cfg)
+    readings = {name: plan_reading(plan, name) for name in READINGS}
+    n_readings = len(plan.jobs)
+    rows = plan_sensitivity(plan)
+    same = next(r for r in rows if r.F_v == 0.0 and r.regeneration)
+    assert same.fig5 == readings["default"].fig5
+    jobs_of_row = {same.fig5} | {p.job for p in (*same.optima, *same.eta_optima)}
+    assert jobs_of_row <= set(alone.jobs)
+    assert n_readings == 2 * n_default
+    assert len(plan.jobs) == len(set(plan.jobs))
+    for key, problem in plan.problems.items():
+        assert problem.options.method == key.method and problem.foot.eta == key.eta
+        assert problem.options.regeneration == key.regeneration
+        assert problem.options.force_convention == key.force_convention
+        assert problem.motors.F_v == (key.F_v if key.F_v is not None else base.motors.F_v)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitplan.studies.paper import Fig7Study, Fig8Study
+from gaitplan.studies.records import Fig7Study, Fig8Study
 from gaitplan.viz.plots import _pyplot, _save
 
 
