@@ -158,17 +158,86 @@ def bench_main_job() -> float:
         return time.perf_counter() - t0
 
 
+# -- design sweeps (gaitplan sweep): Dask against the process pool ---------------------------
+
+#: The small sweep timed: four gear ratios x three speeds, the default time grid.
+SWEEP_DESIGN = 'speeds = [0.4, 0.8, 1.2]\n[vary]\n"motors.n" = [60, 80, 100, 150]\n'
+
+
+def _task_overhead_ms(executor, n: int = 200) -> float:
+    """Round trip of a no-op task submitted in bulk [ms a task]."""
+    from concurrent.futures import wait
+
+    wait([executor.submit(abs, 0) for _ in range(20)])  # warm up
+    t0 = time.perf_counter()
+    wait([executor.submit(abs, 0) for _ in range(n)])
+    return (time.perf_counter() - t0) / n * 1e3
+
+
+def bench_sweep(workers: int = 2) -> dict:
+    """The same small design sweep on the process pool and on a Dask LocalCluster, both of
+    ``workers`` on this machine: throughput [optimisations/s] on warm executors (each run
+    twice, the second timed), the per-task overhead of a no-op task, and that overhead
+    against the work of one task at the default batching."""
+    from gaitplan.search.runner import run_jobs
+    from gaitplan.sweeps.design import load_design
+    from gaitplan.sweeps.executors import dask_executor, process_pool
+    from gaitplan.sweeps.sweep import CONTEXT_KEY, RowJob, default_batch
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "bench.toml"
+        path.write_text(SWEEP_DESIGN)
+        design = load_design(path)
+    rows = design.rows()
+    jobs = [RowJob(CONTEXT_KEY, r) for r in rows]
+    problems = {CONTEXT_KEY: design.context}
+    batch = default_batch(len(rows), workers)
+    out: dict = {"sweep_rows": len(rows), "sweep_workers": workers, "sweep_batch": batch}
+    msr = {}
+    for name, factory in (("processes", process_pool), ("dask", dask_executor)):
+        with factory(workers=workers, problems=[design.context]) as (executor, _):
+            run_jobs(jobs, problems, executor, chunk_size=batch)  # warm: imports, robots
+            t0 = time.perf_counter()
+            results = run_jobs(jobs, problems, executor, chunk_size=batch)
+            wall = time.perf_counter() - t0
+            out[f"sweep_{name}_task_overhead_ms"] = _task_overhead_ms(executor)
+        out[f"sweep_{name}_opt_per_s"] = len(rows) / wall
+        out[f"sweep_{name}_opt_s"] = statistics.mean(r.seconds for r in results)
+        msr[name] = np.array([r.msr for r in results])
+    work_ms = batch * out["sweep_dask_opt_s"] * 1e3
+    out["sweep_dask_overhead_pct"] = 100 * out["sweep_dask_task_overhead_ms"] / work_ms
+    out["sweep_executors_max_abs_msr_diff"] = float(np.max(np.abs(msr["dask"] - msr["processes"])))
+    return out
+
+
+def _print_sweep(out: dict) -> None:
+    print(
+        f"design sweep, {out['sweep_rows']} optimisations on {out['sweep_workers']} workers: "
+        f"{out['sweep_processes_opt_per_s']:.2f}/s on the process pool, "
+        f"{out['sweep_dask_opt_per_s']:.2f}/s on Dask (MSR agree to "
+        f"{out['sweep_executors_max_abs_msr_diff']:.1e})"
+    )
+    print(
+        f"  per-task overhead: {out['sweep_processes_task_overhead_ms']:.2f} ms pool, "
+        f"{out['sweep_dask_task_overhead_ms']:.2f} ms Dask = {out['sweep_dask_overhead_pct']:.2f} %"
+        f" of a task's work at the default batching ({out['sweep_batch']} rows a task)"
+    )
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--batch", type=int, default=40, help="candidates per batched call")
     p.add_argument("--repeat", type=int, default=30, help="timed repetitions")
     p.add_argument("--no-main-job", action="store_true", help="skip timing the main job")
+    p.add_argument("--no-sweep", action="store_true", help="skip the design-sweep executors")
     args = p.parse_args(argv)
     out = bench_candidates(args.batch, args.repeat)
     out.update(bench_talos(args.batch, args.repeat))
     if not args.no_main_job:
         out["main_job_s"] = bench_main_job()
+    if not args.no_sweep:
+        out.update(bench_sweep())
     if args.json:
         print(json.dumps(out, indent=2))
     else:
@@ -195,6 +264,8 @@ def main(argv=None) -> int:
         )
         if "main_job_s" in out:
             print(f"main job (scripts/run_opt.py, defaults): {out['main_job_s']:.2f} s wall")
+        if "sweep_rows" in out:
+            _print_sweep(out)
     return 0
 
 

@@ -27,14 +27,14 @@ from gaitplan.sweeps.store import STORE_NAME, SweepStore
 from gaitplan.sweeps.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Two gear ratios x two speeds, on a coarse time grid: four quick optimisations.
+#: Two gear ratios x two speeds: four optimisations. (150, 0.8 m/s) is a row whose MSR
+#: moves by 6e-11 when BLAS runs on two threads instead of one (as on a Dask worker).
 DESIGN = """\
 robot = "paper"
-samples = 16
-speeds = [0.5, 1.0]
+speeds = [0.4, 0.8]
 eta = [0.6]
 [vary]
-"motors.n" = [60, 100]
+"motors.n" = [100, 150]
 """
 #: Seconds any subprocess sweep may take before the test fails (a bound, not a sync).
 BOUND = 240
@@ -175,7 +175,7 @@ def test_executors_give_the_same_rows(tmp_path, reference, executor):
         "motors.n", "speed", "eta", "step_length", "com_height", "msr", "feasible", "binding"
     ]  # fmt: skip
     assert sorted((float(r["motors.n"]), float(r["speed"])) for r in table) == [
-        (60.0, 0.5), (60.0, 1.0), (100.0, 0.5), (100.0, 1.0)
+        (100.0, 0.4), (100.0, 0.8), (150.0, 0.4), (150.0, 0.8)
     ]  # fmt: skip
 
 
@@ -230,7 +230,7 @@ def test_changed_design_computes_only_new_rows(tmp_path, reference):
     design_file, ref = reference
     out = tmp_path / "out"
     first = run_sweep(load_design(design_file), out, IN_PROCESS, progress=False, plots=False)
-    more = _write(tmp_path, DESIGN.replace("[0.5, 1.0]", "[0.5, 1.0, 0.7]"), "more.toml")
+    more = _write(tmp_path, DESIGN.replace("[0.4, 0.8]", "[0.4, 0.8, 0.6]"), "more.toml")
     second = run_sweep(load_design(more), out, IN_PROCESS, progress=False, plots=False)
     assert (first.computed, second.skipped, second.computed) == (4, 4, 2)
     rows = _store_rows(out)

@@ -18,11 +18,12 @@ parameter dataclass is sweepable without touching this module:
 
 * ``<option>``: any option of ``gaitplan evaluate`` and its search box, by its
   argparse name (``mu``, ``samples``, ``s_max``, ...);
-* ``<table>.<field>`` and ``<table>.<joint>.<field>``: a per-joint table of the
-  robot description, i.e. a dataclass field ``X`` of
-  :class:`~gaitplan.robot.descriptions.RobotDescription` with its per-joint
-  mapping ``Xs`` (``motors.n`` sets the gear ratio of every leg joint,
-  ``motors.left_knee.n`` of one);
+* ``motors.<field>`` and ``motors.<joint>.<field>``: a field of the motors
+  (:class:`~gaitplan.model.params.MotorParams`, every field of it) of every
+  leg joint or of one (``motors.n``, ``motors.left_knee.n``), set on the
+  motors the problem resolves from the description;
+* ``<table>.<field>``: a field of any other parameter table of the robot
+  description that the problem takes (see :func:`parameter_tables`);
 * ``geometry.<field>``: a field of :class:`~gaitplan.model.params.BipedParams`
   for the generated robot (``robot = "paper"``), also by the paper's symbol
   (``geometry.l_thigh`` = ``geometry.thigh``).
@@ -64,6 +65,7 @@ GEOMETRY_SYMBOLS = {
     "l_hip": "hip_width",
 }
 _GEOMETRY = "geometry"
+MOTORS = "motors"
 
 
 # -- the options of `gaitplan evaluate` ------------------------------------------------
@@ -122,11 +124,12 @@ class ParameterPath:
 
     Attributes:
         name: The dotted path as written (the CSV column).
-        kind: "option" (a model option), "table" (a per-joint description table)
-            or "geometry" (a BipedParams field of the generated robot).
-        table: The description's per-joint mapping (e.g. "motors") for kind "table".
-        joint: The joint for a one-joint path; None: every leg joint.
+        kind: "option" (a model option), "table" (a parameter table of the robot
+            description, e.g. its motors) or "geometry" (a BipedParams field of
+            the generated robot).
         field: The option name or the dataclass field (aliases resolved).
+        table: The table's name (e.g. "motors") for kind "table".
+        joint: The joint of a one-joint motors path; None: every leg joint.
     """
 
     name: str
@@ -146,23 +149,38 @@ class ParameterPath:
         return f"{self.table}.{joint}{self.field}"
 
 
-def joint_tables() -> dict[str, tuple[str, type]]:
-    """Per-joint tables of a robot description: {mapping field: (every-joint field, class)}.
+def _dataclass_in(hint: object) -> type | None:
+    """The dataclass a type hint names (``X``, ``X | None``, ``Mapping[str, X]``), if any."""
+    for t in (hint, *typing.get_args(hint)):
+        if isinstance(t, type) and dataclasses.is_dataclass(t):
+            return t
+    return None
 
-    Found as a dataclass-valued field ``X`` of RobotDescription with a field ``Xs``
-    beside it (``motor`` / ``motors``).
+
+def parameter_tables() -> dict[str, type]:
+    """The robot description's parameter tables a sweep may vary: {name: dataclass}.
+
+    ``motors`` (the per-joint motors' class, from the description's ``motors``
+    field), and every other dataclass-valued field of
+    :class:`~gaitplan.robot.descriptions.RobotDescription` that the
+    :class:`~gaitplan.scoring.problem.Problem` also takes (a drive's DC bus,
+    say) -- except other fields of the motors' class, which ``motors.*``
+    covers. Paths set the values the problem resolves from the description
+    (``motors.n`` the gear ratio of every leg joint whatever the model).
     """
-    from gaitplan.robot.descriptions import RobotDescription
+    import inspect
 
-    names = {f.name for f in dataclasses.fields(RobotDescription)}
-    out = {}
+    from gaitplan.robot.descriptions import RobotDescription
+    from gaitplan.scoring.problem import Problem
+
+    hints = typing.get_type_hints(RobotDescription)
+    motor_class = _dataclass_in(hints[MOTORS])
+    out: dict[str, type] = {MOTORS: motor_class}
+    takes = set(inspect.signature(Problem.__init__).parameters)
     for f in dataclasses.fields(RobotDescription):
-        if f.default_factory is not dataclasses.MISSING:
-            default = f.default_factory()
-        else:
-            default = f.default
-        if dataclasses.is_dataclass(default) and f.name + "s" in names:
-            out[f.name + "s"] = (f.name, type(default))
+        cls = _dataclass_in(hints[f.name])
+        if cls is not None and cls is not motor_class and f.name in takes:
+            out[f.name] = cls
     return out
 
 
@@ -194,7 +212,7 @@ class ParameterSpace:
     """What a design file may vary for one robot (found by introspection).
 
     Attributes:
-        joints: The leg joints of the robot (for one-joint paths).
+        joints: The leg joints of the robot (for one-joint motors paths).
         generated: The robot is the generated paper biped (``geometry.*`` paths).
     """
 
@@ -204,11 +222,15 @@ class ParameterSpace:
     def allowed(self) -> str:
         """The allowed paths, for an error message."""
         parts = []
-        for table, (_, cls) in joint_tables().items():
-            parts.append(
-                f"{table}.<field> (every leg joint) or {table}.<joint>.<field> with field one "
-                f"of {', '.join(_field_names(cls))} and joint one of {', '.join(self.joints)}"
-            )
+        for table, cls in parameter_tables().items():
+            fields = ", ".join(_field_names(cls))
+            if table == MOTORS:
+                parts.append(
+                    f"{table}.<field> (every leg joint) or {table}.<joint>.<field> with field "
+                    f"one of {fields} and joint one of {', '.join(self.joints)}"
+                )
+            else:
+                parts.append(f"{table}.<field> with field one of {fields}")
         if self.generated:
             alias = {v: k for k, v in GEOMETRY_SYMBOLS.items()}
             names = [f"{n} ({alias[n]})" if n in alias else n for n in _field_names(BipedParams)]
@@ -223,14 +245,13 @@ class ParameterSpace:
             DesignError: an unknown path, naming the allowed ones.
         """
         parts = name.split(".")
-        tables = joint_tables()
+        tables = parameter_tables()
         path = None
         if len(parts) == 1 and name in option_actions():
             path = ParameterPath(name, "option", name)
-        elif parts[0] in tables and len(parts) in (2, 3):
-            cls = tables[parts[0]][1]
+        elif parts[0] in tables and len(parts) in ((2, 3) if parts[0] == MOTORS else (2,)):
             joint = parts[1] if len(parts) == 3 else None
-            if parts[-1] in _field_names(cls) and (joint is None or joint in self.joints):
+            if parts[-1] in _field_names(tables[parts[0]]) and joint in (None, *self.joints):
                 path = ParameterPath(name, "table", parts[-1], table=parts[0], joint=joint)
         elif parts[0] == _GEOMETRY and len(parts) == 2 and self.generated:
             field = GEOMETRY_SYMBOLS.get(parts[1], parts[1])
@@ -246,8 +267,7 @@ class ParameterSpace:
             return _option_value(path.name, option_actions()[path.field], value, src)
         if path.kind == _GEOMETRY:
             return _coerce(BipedParams, path.field, value, path.name, src)
-        cls = joint_tables()[path.table][1]
-        return _coerce(cls, path.field, value, path.name, src)
+        return _coerce(parameter_tables()[path.table], path.field, value, path.name, src)
 
 
 # -- the design --------------------------------------------------------------------------
@@ -519,25 +539,26 @@ def _robot(robot: str, geometry: tuple[tuple[str, object], ...]):
     return _description(robot).load()
 
 
-def _apply_tables(description, changes: Sequence[tuple[ParameterPath, object]]):
-    """The description with per-joint table fields set (every-joint paths first)."""
-    tables = joint_tables()
+def _apply_tables(problem, changes: Sequence[tuple[ParameterPath, object]]):
+    """``problem`` with table fields set on the values it resolved (every-joint paths first)."""
+    if not changes:
+        return problem
+    tables = parameter_tables()
+    arguments = problem.arguments()
+    motors = problem.motors
+    motors = list(motors) if isinstance(motors, Sequence) else [motors] * len(problem.joint_names)
     kwargs: dict = {}
-    ordered = sorted(changes, key=lambda c: c[0].joint is not None)
-    for path, value in ordered:
-        single, _ = tables[path.table]
-        every = kwargs.get(single, getattr(description, single))
-        per_joint = dict(kwargs.get(path.table, getattr(description, path.table)))
-        if path.joint is None:
-            kwargs[single] = dataclasses.replace(every, **{path.field: value})
-            per_joint = {
-                j: dataclasses.replace(m, **{path.field: value}) for j, m in per_joint.items()
-            }
+    for path, value in sorted(changes, key=lambda c: c[0].joint is not None):
+        change = {path.field: value}
+        if path.table == MOTORS:
+            joints = [problem.joint_names.index(path.joint)] if path.joint else range(len(motors))
+            for i in joints:
+                motors[i] = dataclasses.replace(motors[i], **change)
+            kwargs[MOTORS] = motors
         else:
-            base = per_joint.get(path.joint, every)
-            per_joint[path.joint] = dataclasses.replace(base, **{path.field: value})
-        kwargs[path.table] = per_joint
-    return dataclasses.replace(description, **kwargs) if kwargs else description
+            base = kwargs.get(path.table, arguments.get(path.table)) or tables[path.table]()
+            kwargs[path.table] = dataclasses.replace(base, **change)
+    return problem.replace(**kwargs)
 
 
 @functools.lru_cache(maxsize=16)
@@ -563,20 +584,28 @@ def design_problem(context: SweepContext, point: tuple, eta: float):
         description = dataclasses.replace(
             description, sole_length=params.sole_length, sole_width=params.sole_width
         )
-    description = _apply_tables(description, tables)
     robot = _robot(context.robot, tuple(sorted(geometry.items())))
     args = argparse.Namespace(**options, robot=context.robot, eta=eta)
-    problem = problem_from_args(args, description=description, robot=robot)
+    problem = _apply_tables(problem_from_args(args, description=description, robot=robot), tables)
     return problem, bounds_from_args(args, problem)
 
 
 def compute_row(context: SweepContext, row: Row) -> RowResult:
-    """Optimise one row (what a worker runs), its problem built from ``context`` (cached)."""
+    """Optimise one row (what a worker runs), its problem built from ``context`` (cached).
+
+    BLAS runs on one thread during the row, as on every Dask worker (whose nanny
+    sets OPENBLAS_NUM_THREADS=1): a multi-threaded BLAS sums in another order,
+    which moved an optimum's MSR by 6e-11 here, so that results would otherwise
+    depend on the executor.
+    """
+    from threadpoolctl import threadpool_limits
+
     from gaitplan.search.optimizer import optimize
 
     t0 = time.perf_counter()
-    problem, bounds = design_problem(context, row.point, row.eta)
-    opt = optimize(problem, row.speed, bounds=bounds, keep_result=False)
+    with threadpool_limits(limits=1, user_api="blas"):
+        problem, bounds = design_problem(context, row.point, row.eta)
+        opt = optimize(problem, row.speed, bounds=bounds, keep_result=False)
     return RowResult(
         key=row.key,
         step_length=opt.step_length,
