@@ -17,6 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import psutil
 import pytest
 
@@ -305,3 +306,86 @@ def test_dask_missing_names_the_install_command(monkeypatch):
     with pytest.raises(ClusterError, match=r"pip install 'gaitplan\[dask\]'"):
         with dask_executor(workers=1):
             pass
+
+
+def test_readme_design_is_the_example_file(tmp_path):
+    """The README's design file is examples/sweep_gear_thigh.toml: the same rows."""
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("## Design sweeps") :]
+    block = section[section.index("```toml\n") + 8 :]
+    readme_design = _write(tmp_path, block[: block.index("```")], "readme.toml")
+    example = ROOT / "examples" / "sweep_gear_thigh.toml"
+    assert [r.key for r in load_design(readme_design).rows()] == [
+        r.key for r in load_design(example).rows()
+    ]
+
+
+def test_parquet_holds_the_csv_table(reference):
+    """Where pyarrow is installed, sweep.parquet has the CSV's columns and the same values."""
+    pq = pytest.importorskip("pyarrow.parquet")
+    out = reference[0].parent / "out"
+    table = pq.read_table(out / "sweep.parquet").to_pylist()
+    rows = _csv(out)
+    assert [list(r) for r in table] == [list(r) for r in rows]
+    for got, want in zip(table, rows, strict=True):
+        assert got["feasible"] is (want["feasible"] == "True")
+        assert got["binding"] == want["binding"]
+        for column in ("motors.n", "speed", "eta", "step_length", "com_height", "msr"):
+            assert got[column] == float(want[column])
+
+
+def test_summary_cost_top_speed_and_pareto_front(tmp_path):
+    """On a made-up table: the cheapest design at every speed has cost 1, costs are MSR
+    ratios to the best at each speed, top speed is the fastest feasible one; no front
+    design is dominated and every other design is dominated by a front one. The three
+    plots are written."""
+    from gaitplan.sweeps.summary import format_summary, summarize
+    from gaitplan.viz.sweep_plots import plot_sweep_summary
+
+    design = load_design(
+        _write(tmp_path, 'speeds = [0.5, 1.0]\n[vary]\n"motors.n" = [1, 2, 3, 4]\n')
+    )
+    msr = {
+        1.0: (1.0, 0.5),
+        2.0: (2.0, None),
+        3.0: (1.5, 1.0),
+        4.0: (None, None),
+    }  # None: infeasible
+    rows = [
+        {"motors.n": n, "speed": v, "eta": 0.6, "msr": m if m is not None else float("nan"),
+         "feasible": m is not None}
+        for n, ms in msr.items() for v, m in zip((0.5, 1.0), ms, strict=True)
+    ]  # fmt: skip
+    s = {d.point[0]: d for d in summarize(design, rows)}
+    assert s[1.0].cost == 1.0 and s[1.0].top_speed == 1.0
+    assert s[2.0].cost == 2.0 and s[2.0].top_speed == 0.5
+    assert s[3.0].cost == pytest.approx((1.5 + 2.0) / 2) and s[3.0].top_speed == 1.0
+    assert np.isnan(s[4.0].cost) and np.isnan(s[4.0].top_speed)
+    walking = [d for d in s.values() if np.isfinite(d.cost)]
+
+    def dominates(a, b):
+        return (a.top_speed >= b.top_speed and a.cost <= b.cost) and (
+            a.top_speed > b.top_speed or a.cost < b.cost
+        )
+
+    for d in walking:
+        beaten = any(dominates(o, d) for o in walking)
+        assert d.pareto is not beaten
+    assert [d.point[0] for d in walking if d.pareto] == [1.0]
+    assert "never feasible" in format_summary(list(s.values()))
+    for path in plot_sweep_summary(list(s.values()), tmp_path):
+        assert path.stat().st_size > 0
+
+
+def test_robot_description_file_is_resolved_and_fingerprinted(tmp_path):
+    """robot = a description file relative to the design file: resolved to an absolute path
+    (workers elsewhere find it), and its content (TOML and URDF) is part of every row key."""
+    design_file = _write(
+        tmp_path, f'robot = "{os.path.relpath(ROOT / "robots" / "paper.toml", tmp_path)}"\n'
+        'speeds = [0.5]\n[vary]\n"motors.left_knee.n" = [120]\n'
+    )  # fmt: skip
+    design = load_design(design_file)
+    assert Path(design.context.robot) == (ROOT / "robots" / "paper.toml").resolve()
+    assert set(design.fingerprint) >= {"description_sha256", "urdf_sha256"}
+    problem, _ = design_problem(design.context, design.points()[0], 0.6)
+    assert problem.motors[problem.joint_names.index("left_knee")].n == 120.0

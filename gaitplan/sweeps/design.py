@@ -593,11 +593,12 @@ def design_problem(context: SweepContext, point: tuple, eta: float):
 def compute_row(context: SweepContext, row: Row) -> RowResult:
     """Optimise one row (what a worker runs), its problem built from ``context`` (cached).
 
-    BLAS runs on one thread during the row, as on every Dask worker (whose nanny
-    sets OPENBLAS_NUM_THREADS=1): a multi-threaded BLAS sums in another order,
-    which moved an optimum's MSR by 6e-11 here, so that results would otherwise
-    depend on the executor.
+    BLAS (NumPy's and SciPy's) runs on one thread during the row, as on every
+    Dask worker (whose nanny sets OPENBLAS_NUM_THREADS=1): a multi-threaded BLAS
+    sums in another order, which moved an optimum's MSR by 6e-11 here, so that
+    results would otherwise depend on the executor.
     """
+    import scipy.optimize  # noqa: F401  (loads SciPy's own BLAS first, for the limit to cover it)
     from threadpoolctl import threadpool_limits
 
     from gaitplan.search.optimizer import optimize
