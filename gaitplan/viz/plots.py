@@ -43,32 +43,61 @@ def _save(fig, path: str | os.PathLike[str]) -> Path:
 def plot_sweep(optima: Sequence[Optimum], path: str | os.PathLike[str], title: str = "") -> Path:
     """Minimum MSR, optimal S and optimal z_c against V (Fig. 6)."""
     plt = _pyplot()
+    fig = sweep_figure(optima, title)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+#: Relative spread below which a curve is drawn and labelled as a constant.
+_CONSTANT = 1e-6
+
+
+def sweep_figure(optima: Sequence[Optimum], title: str = ""):
+    """The figure of :func:`plot_sweep` (a matplotlib Figure; close it when done).
+
+    Every panel's y axis starts at zero (the three quantities are positive), so a
+    constant reads as a flat line, and a constant curve is labelled as one. The
+    lowest MSR is starred; when it lies at an end of the speed range the legend
+    says so, since the range does not show a minimum there.
+    """
+    plt = _pyplot()
     v = np.array([o.speed for o in optima])
     msr = np.array([o.msr for o in optima])
     s = np.array([o.step_length for o in optima])
     z = np.array([o.com_height for o in optima])
     fig, axes = plt.subplots(3, 1, figsize=(6, 8), sharex=True)
-    for ax, y, label in zip(
-        axes, (msr, s, z), ("min MSR J* [-]", "optimal S* [m]", "optimal z_c* [m]"), strict=True
+    for ax, y, label, unit in zip(
+        axes,
+        (msr, s, z),
+        ("min MSR J* [-]", "optimal S* [m]", "optimal z_c* [m]"),
+        ("", " m", " m"),
+        strict=True,
     ):
         ax.plot(v, y, "o-", ms=4)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         ax.ticklabel_format(axis="y", useOffset=False)
-        if np.isfinite(y).any():  # a flat curve gets a readable axis, not micro-ticks
+        if np.isfinite(y).any():
             lo, hi = np.nanmin(y), np.nanmax(y)
-            pad = max(0.05 * (hi - lo), 0.01 * max(abs(hi), 1e-9))
-            ax.set_ylim(lo - pad, hi + pad)
+            ax.set_ylim(min(0.0, lo * 1.1), max(hi * 1.15, 1e-9))
+            if hi - lo <= _CONSTANT * max(abs(hi), 1e-12):
+                ax.text(0.02, 0.9, f"constant: {hi:.4g}{unit} at every speed",
+                        transform=ax.transAxes, va="top")  # fmt: skip
     if np.isfinite(msr).any():
         i = int(np.nanargmin(msr))
-        axes[0].plot(v[i], msr[i], "r*", ms=12, label=f"lowest at V = {v[i]:.2f} m/s")
-        axes[0].legend()
+        finite = np.flatnonzero(np.isfinite(msr))
+        if i in (finite[0], finite[-1]) and finite.size > 1:
+            end = "fastest" if i == finite[-1] else "slowest"
+            label = f"lowest at the {end} speed of the range ({v[i]:.2f} m/s): no minimum inside"
+        else:
+            label = f"lowest at V = {v[i]:.2f} m/s"
+        axes[0].plot(v[i], msr[i], "r*", ms=12, label=label, clip_on=False, zorder=5)
+        axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("mean forward speed V [m/s]")
     fig.suptitle(title or "Optimal gait against speed (cf. paper Fig. 6)")
     fig.tight_layout()
-    out = _save(fig, path)
-    plt.close(fig)
-    return out
+    return fig
 
 
 def plot_feasibility(
@@ -78,25 +107,43 @@ def plot_feasibility(
     slices: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
     title: str = "",
 ) -> Path:
+    """Write :func:`feasibility_figure` to the PNG ``path`` (Fig. 5)."""
+    plt = _pyplot()
+    fig = feasibility_figure(grid, optimum, slices, title)
+    out = _save(fig, path)
+    plt.close(fig)
+    return out
+
+
+def feasibility_figure(
+    grid: FeasibilityMap,
+    optimum: Optimum | None = None,
+    slices: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
+    title: str = "",
+):
     """Feasible region over (S, z_c) coloured by the constraint that cuts it off (Fig. 5).
+
+    MSR contours over the feasible region with a colourbar; a legend with the cuts
+    that occur on the map and the optimum (a star drawn unclipped on the edge).
 
     Args:
         grid: The map to draw.
-        path: PNG file to write.
         optimum: Marked with a star when given.
         slices: Optional {"S": (S values, MSR), "z_c": (z values, MSR)}: MSR along S at
             the optimal z_c and along z_c at the optimal S (Fig. 5 b, c).
         title: Figure title.
     """
     from matplotlib.colors import ListedColormap
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     plt = _pyplot()
     ncols = 1 + (2 if slices else 0)
-    fig, axes = plt.subplots(1, ncols, figsize=(6 + 4 * (ncols - 1), 5), squeeze=False)
+    fig, axes = plt.subplots(1, ncols, figsize=(7 + 4 * (ncols - 1), 5), squeeze=False)
     ax = axes[0, 0]
     S, Z = grid.step_length, grid.com_height
-    cut = grid.cut_by().astype(float)
+    cut_codes = grid.cut_by()
+    cut = cut_codes.astype(float)
     cut[cut < 0] = np.nan
     cmap = ListedColormap([_CUT_COLOURS[n] for n in CONSTRAINT_NAMES])
     extent = (S[0], S[-1], Z[0], Z[-1])
@@ -117,13 +164,22 @@ def plot_feasibility(
         if levels.size >= 2:
             cs = ax.contour(S, Z, feas_msr, levels=levels, cmap="viridis")
             ax.clabel(cs, fontsize=7, fmt="%.3f")
+            fig.colorbar(cs, ax=ax, label="MSR J [-] (contours, feasible region)")
+    # Only the cuts that occur on this map, and the optimum, in the legend.
+    handles = [
+        Patch(color=_CUT_COLOURS[n], label=f"cut by {n}")
+        for k, n in enumerate(CONSTRAINT_NAMES)
+        if np.any(cut_codes == k)
+    ]
     if optimum is not None and optimum.feasible:
-        ax.plot(optimum.step_length, optimum.com_height, "r*", ms=14, label="optimum")
-    handles = [Patch(color=_CUT_COLOURS[n], label=f"cut by {n}") for n in CONSTRAINT_NAMES]
-    ax.legend(handles=handles, loc="upper right", fontsize=7)
+        ax.plot(optimum.step_length, optimum.com_height, "r*", ms=14, clip_on=False, zorder=5)
+        star = f"optimum S* = {optimum.step_length:.3g} m, z_c* = {optimum.com_height:.3g} m"
+        handles.append(Line2D([], [], color="r", marker="*", ls="", ms=10, label=star))
+    if handles:
+        ax.legend(handles=handles, loc="upper right", fontsize=7)
     ax.set_xlabel("step length S [m]")
     ax.set_ylabel("COM height z_c [m]")
-    ax.set_title(f"V = {grid.speed:.2f} m/s: feasible region and MSR")
+    ax.set_title(f"V = {grid.speed:.2f} m/s")
     if slices:
         for ax2, key, label in (
             (axes[0, 1], "S", "step length S [m] (z_c = z_c*)"),
@@ -145,6 +201,4 @@ def plot_feasibility(
             ax2.grid(alpha=0.3)
     fig.suptitle(title or "Feasible region and MSR (cf. paper Fig. 5)")
     fig.tight_layout()
-    out = _save(fig, path)
-    plt.close(fig)
-    return out
+    return fig

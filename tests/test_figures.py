@@ -1,0 +1,96 @@
+"""Figs. 5 and 6 say what the data say (issue 12, item 7): a constant looks constant, a
+minimum at the end of the range is not called the lowest point, contours have a colourbar,
+the legend lists only the cuts that occur and the optimum, which is drawn unclipped."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitplan.scoring.problem import CONSTRAINT_NAMES
+from gaitplan.search.optimizer import FeasibilityMap, Optimum
+from gaitplan.viz.plots import feasibility_figure, sweep_figure
+
+pytest.importorskip("matplotlib")
+
+
+def _optimum(v: float, msr: float, s: float = 0.05, z: float = 0.843) -> Optimum:
+    """An optimum as the optimiser reports it (its map is not drawn by Fig. 6)."""
+    return Optimum(speed=v, feasible=True, step_length=s, com_height=z, msr=msr,
+                   binding=("geometry",), grid=None)  # fmt: skip
+
+
+@pytest.fixture
+def falling():
+    """MSR falling like 1/V over 0.1..2.0 m/s with constant S* and z_c* (the main job's)."""
+    return [_optimum(v, 0.32 / v) for v in np.round(np.arange(0.1, 2.01, 0.1), 2)]
+
+
+def _close(fig):
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def test_a_constant_optimum_is_drawn_on_an_axis_from_zero_and_said_to_be_constant(falling):
+    fig = sweep_figure(falling)
+    try:
+        _, ax_s, ax_z = fig.axes
+        for ax, value in ((ax_s, 0.05), (ax_z, 0.843)):
+            lo, hi = ax.get_ylim()
+            assert lo <= 0 and hi >= value and (hi - lo) > 0.5 * value  # not a 0.0496-0.0504 axis
+            assert any("constant" in t.get_text() for t in ax.texts)
+    finally:
+        _close(fig)
+
+
+def test_a_minimum_at_the_end_of_the_range_is_called_so(falling):
+    fig = sweep_figure(falling)
+    try:
+        labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        assert len(labels) == 1
+        assert "fastest speed of the range" in labels[0] and "no minimum inside" in labels[0]
+    finally:
+        _close(fig)
+
+
+def test_an_interior_minimum_is_marked_at_its_speed():
+    optima = [_optimum(v, (v - 1.7) ** 2 + 0.1) for v in np.round(np.arange(0.1, 2.01, 0.1), 2)]
+    fig = sweep_figure(optima)
+    try:
+        (label,) = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        assert label == "lowest at V = 1.70 m/s"
+        assert not any("constant" in t.get_text() for t in fig.axes[0].texts)
+    finally:
+        _close(fig)
+
+
+def _map() -> FeasibilityMap:
+    """A 20 x 15 map: feasible below a diagonal, cut by geometry above it; zmp, friction and
+    yaw never cut. MSR = S + z_c (any smooth function will do)."""
+    S = np.linspace(0.05, 0.6, 20)
+    Z = np.linspace(0.4, 0.85, 15)
+    SS, ZZ = np.meshgrid(S, Z)
+    geometry = SS + ZZ < 1.0
+    ok = {n: np.ones_like(SS, dtype=bool) for n in CONSTRAINT_NAMES}
+    ok["geometry"] = geometry
+    return FeasibilityMap(speed=0.4, step_length=S, com_height=Z, msr=SS + ZZ,
+                          feasible=geometry, ok=ok)  # fmt: skip
+
+
+def test_fig5_has_a_labelled_colourbar_only_occurring_cuts_and_the_optimum_in_the_legend():
+    grid = _map()
+    opt = _optimum(0.4, 0.45, s=0.05, z=0.4)  # a corner of the map: the star must not clip
+    fig = feasibility_figure(grid, opt)
+    try:
+        ax = fig.axes[0]
+        colourbars = [a for a in fig.axes[1:] if "MSR" in a.get_ylabel()]
+        assert len(colourbars) == 1
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert labels[0] == "cut by geometry" and len(labels) == 2
+        assert labels[1].startswith("optimum")
+        stars = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
+        assert stars and not stars[0].get_clip_on()
+        assert "feasible region" not in ax.get_title().lower()  # said once, in the suptitle
+    finally:
+        _close(fig)
