@@ -94,3 +94,44 @@ def test_fig5_has_a_labelled_colourbar_only_occurring_cuts_and_the_optimum_in_th
         assert "feasible region" not in ax.get_title().lower()  # said once, in the suptitle
     finally:
         _close(fig)
+
+
+def test_the_viewer_legend_names_every_colour_the_scene_uses(tmp_path):
+    """The standalone HTML shows a legend: for each scene object drawn in a colour, the legend
+    has that colour with what it is; the terminal legend says the same."""
+    import meshcat
+    import umsgpack
+
+    from gaitplan.model.params import FootParams, GaitParams
+    from gaitplan.viz.html_export import RecordingWindow
+    from gaitplan.viz.viewer import (
+        LEGEND,
+        RobotVisual,
+        draw_walk,
+        export_html,
+        gait_walk,
+        legend_text,
+    )
+
+    walk = gait_walk(GaitParams(0.4, 0.3, 0.65), FootParams(), "proposed", n_steps=2)
+    visual = RobotVisual.load()
+    window = RecordingWindow()
+    draw_walk(meshcat.Visualizer(window=window), walk, visual, 1.0)
+    colours = {}
+    for command in window.commands:
+        d = umsgpack.unpackb(command)
+        if d.get("type") == "set_object":
+            name = d["path"].removeprefix("/meshcat/gaitplan/")
+            for m in d["object"].get("materials", []):
+                colours[name] = m.get("color")
+    legend = dict((c, what) for what, c in LEGEND)
+    for node, word in (("com_path", "COM"), ("zmp_path", "ZMP"), ("com_marker", "COM"),
+                       ("zmp_marker", "ZMP"), ("footprints/0/sole", "footprint"),
+                       ("footprints/0/azr", "allowable ZMP region")):  # fmt: skip
+        assert word in legend[colours[node]], node
+    path, _ = export_html(tmp_path / "w.html", walk, visual)
+    html = path.read_text(encoding="utf-8")
+    assert 'id="gaitplan-legend"' in html
+    for what, colour in LEGEND:
+        assert f"background:#{colour:06x}" in html and what in html
+    assert all(word in legend_text() for word in ("red", "blue", "grey", "green", "AZR"))

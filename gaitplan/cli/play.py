@@ -12,7 +12,14 @@ from gaitplan.cli.types import fraction, positive_float, positive_int
 from gaitplan.exceptions import GaitplanError, UsageError, ViewerError
 from gaitplan.model.params import FootParams, GaitParams
 from gaitplan.model.walk import Walk
-from gaitplan.viz.viewer import RobotVisual, export_html, gait_walk, result_walk, show_walk
+from gaitplan.viz.viewer import (
+    RobotVisual,
+    export_html,
+    gait_walk,
+    legend_text,
+    result_walk,
+    show_walk,
+)
 
 
 def _port(text: str) -> int:
@@ -172,6 +179,7 @@ def _play(args: argparse.Namespace, out) -> int:
             print(f"port(s) {used} in use; serving on port {viewer.server.port}", file=out)
         deadline = None if args.serve_for is None else time.monotonic() + args.serve_for
         try:  # the URL is printed inside: Ctrl-C once it is shown always ends with status 0
+            print(f"colours: {legend_text()}", file=out)
             print(f"open {viewer.url}  (Ctrl-C to stop)", file=out, flush=True)
             while deadline is None or time.monotonic() < deadline:
                 if not viewer.server.running:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import base64
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 
@@ -54,10 +55,15 @@ _PAGE = """<!DOCTYPE html>
 <style>
 body {{ margin: 0; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+#gaitplan-legend {{ position: absolute; left: 8px; bottom: 8px; padding: 6px 10px;
+  background: rgba(255, 255, 255, 0.85); font: 13px sans-serif; border-radius: 4px; }}
+#gaitplan-legend span {{ display: inline-block; width: 12px; height: 12px;
+  margin-right: 6px; vertical-align: middle; }}
 </style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
+{legend}
 <script>{script}</script>
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
@@ -83,13 +89,31 @@ window.gaitplan = {{ commands: {n}, failed: [] }};
 """
 
 
-def standalone_html(commands: list[bytes], title: str = "gaitplan") -> str:
+def _escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def legend_html(legend: Sequence[tuple[str, int]]) -> str:
+    """A legend box (``id="gaitplan-legend"``): a colour swatch and what it shows, per line."""
+    if not legend:
+        return ""
+    rows = "".join(
+        f'<div><span style="background:#{colour:06x}"></span>{_escape(what)}</div>'
+        for what, colour in legend
+    )
+    return f'<div id="gaitplan-legend">{rows}</div>'
+
+
+def standalone_html(
+    commands: list[bytes], title: str = "gaitplan", legend: Sequence[tuple[str, int]] = ()
+) -> str:
     """The HTML page that replays ``commands`` in meshcat's viewer, offline.
 
+    ``legend`` lists (what, colour 0xRRGGBB) shown in a box over the scene.
     After loading, ``window.gaitplan`` in the page holds ``commands`` (how many),
     ``failed`` (index and error of each command that raised) and ``ready``.
     """
     encoded = json.dumps([base64.b64encode(c).decode("ascii") for c in commands])
     script = viewer_script().replace("</script", "<\\/script")
-    safe_title = title.replace("&", "&amp;").replace("<", "&lt;")
-    return _PAGE.format(title=safe_title, script=script, n=len(commands), commands=encoded)
+    return _PAGE.format(title=_escape(title), script=script, n=len(commands), commands=encoded,
+                        legend=legend_html(legend))  # fmt: skip

@@ -62,6 +62,19 @@ ZMP_COLOR = 0x1F77B4
 SOLE_COLOR = 0x7F7F7F
 AZR_COLOR = 0x2CA02C
 GROUND_COLOR = 0xE8E4DA
+#: What each colour of the scene is: (what, colour), in the order the legend lists them.
+LEGEND = (
+    ("COM path and current COM (sphere)", COM_COLOR),
+    ("ZMP path on the ground and current ZMP (sphere)", ZMP_COLOR),
+    ("sole footprints", SOLE_COLOR),
+    ("allowable ZMP region (AZR) of each footprint", AZR_COLOR),
+)
+
+
+def legend_text() -> str:
+    """The legend as one line of text (for a terminal): colour names and what they show."""
+    names = {COM_COLOR: "red", ZMP_COLOR: "blue", SOLE_COLOR: "grey", AZR_COLOR: "green"}
+    return "; ".join(f"{names[c]}: {what}" for what, c in LEGEND)
 
 
 # -- input: the walk and the robot ----------------------------------------------
@@ -563,4 +576,5 @@ def export_html(
     window = RecordingWindow()
     vis = meshcat.Visualizer(window=window)
     info = draw_walk(vis, walk, visual, speed_factor, loop=loop, show_robot=show_robot)
-    return write_text_atomic(path, standalone_html(window.commands, title)), info
+    html = standalone_html(window.commands, title, legend=LEGEND)
+    return write_text_atomic(path, html), info
