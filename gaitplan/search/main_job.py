@@ -159,8 +159,15 @@ def run_speed_sweep(
         bar = ProgressBar(len(speeds), "optimising", enabled=progress)
         n_optima = 0
 
+        preload: list[threading.Thread] = []
+
         def tick(n_done: int, _total: int, job, result) -> None:
             nonlocal n_optima
+            # matplotlib is imported in a thread only once a first result is back, when the
+            # pool's workers have all been forked: a worker forked while that thread holds
+            # an import lock would wait for it forever.
+            if plots and executor is not None and not preload:
+                preload.append(_preload_plotting())
             if isinstance(job, OptimizeJob):  # the bar counts speeds; the map runs first
                 n_optima += 1
                 note = f"V = {speed_label(job.speed)} m/s" + (
@@ -169,10 +176,9 @@ def run_speed_sweep(
                 bar.update(n_optima, note)
             checkpoint(f"job:{n_done}")
 
-        preload = _preload_plotting() if plots and executor is not None else None
         grid, *optima = run_jobs(jobs, {"main": problem}, executor, progress=tick)
-        if preload is not None:
-            preload.join()
+        for thread in preload:
+            thread.join()
         _write_outputs(folder, problem, bounds, grid, optima, labels, plots)
         files = folder.commit(command)
     return SweepOutput(optima=optima, out_dir=folder.out, files=files)
