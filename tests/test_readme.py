@@ -2,8 +2,9 @@
 
 Every ```python block is executed in a fresh namespace in a temporary folder. Every ```sh
 block made only of `gaitplan ...` and `python scripts/...` commands is run line by line,
-in order, in one temporary folder, with small arguments: the main job at one speed, and
-browser playback written as HTML instead of served.
+in order, in one temporary folder where the repository's `examples`, `robots` and
+`scripts` are linked (the README's relative paths), with small arguments: the main job
+at one speed, and browser playback written as HTML instead of served.
 """
 
 from __future__ import annotations
@@ -54,6 +55,8 @@ def _small(argv: list[str]) -> list[str]:
 @pytest.mark.parametrize("index", range(len(SHELL)))
 def test_shell_block_runs(index, tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
+    for folder in ("examples", "robots", "scripts"):
+        (tmp_path / folder).symlink_to(ROOT / folder, target_is_directory=True)
     for line in SHELL[index].splitlines():
         if not line.strip():
             continue
