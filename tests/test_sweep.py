@@ -22,7 +22,7 @@ import psutil
 import pytest
 
 from gaitplan.cli import main
-from gaitplan.sweeps.design import design_problem, load_design
+from gaitplan.sweeps.design import RowResult, design_problem, load_design
 from gaitplan.sweeps.executors import process_pool
 from gaitplan.sweeps.store import STORE_NAME, SweepStore
 from gaitplan.sweeps.sweep import run_sweep
@@ -78,13 +78,13 @@ def _csv(out: Path) -> list[dict]:
 
 
 def _assert_same_values(rows: list[tuple], reference: list[tuple]) -> None:
-    """Same keys, each once, and MSR, S*, z_c* equal to 1e-12."""
+    """Same keys, each once, and MSR, S*, z_c* equal to 1e-12 (NULL, infeasible, alike)."""
     keys = [r[0] for r in rows]
     assert len(keys) == len(set(keys)), "a row is stored twice"
     assert keys == [r[0] for r in reference]
     for got, ref in zip(rows, reference, strict=True):
         for a, b in zip(got[1:4], ref[1:4], strict=True):
-            assert abs(a - b) <= 1e-12 * max(1.0, abs(b)), (got, ref)
+            assert (a is None and b is None) or abs(a - b) <= 1e-12 * max(1.0, abs(b)), (got, ref)
 
 
 def _start(cmd: list[str]) -> subprocess.Popen:
@@ -280,6 +280,7 @@ def test_scheduler_that_does_not_answer(tmp_path, reference):
     assert p.returncode == 2
     assert address in p.stderr and "no Dask scheduler answered" in p.stderr
     assert "Traceback" not in p.stderr
+    assert not (tmp_path / "out").exists()
 
 
 def test_store_of_another_design_is_refused(tmp_path, capsys):
@@ -288,7 +289,10 @@ def test_store_of_another_design_is_refused(tmp_path, capsys):
     out = tmp_path / "out"
     other_text = 'speeds = [0.5]\n[vary]\n"motors.K_t" = [0.02]\n'
     other = load_design(_write(tmp_path, other_text, "a.toml"))
-    SweepStore(out, other).close()
+    row = other.rows()[0]
+    with SweepStore(out, other) as store:  # one (made-up, infeasible) row stored
+        nan = float("nan")
+        store.add([row], [RowResult(row.key, nan, nan, nan, False, (), "", 0, 0.0, "test:0")])
     before = (out / STORE_NAME).read_bytes()
     design = _write(tmp_path, 'speeds = [0.5]\n[vary]\n"motors.n" = [50]\n', "b.toml")
     assert main(["sweep", str(design), "--out", str(out)]) == 2

@@ -60,6 +60,10 @@ def _float(x: float | None) -> float:
 class SweepStore:
     """The SQLite store of one sweep identity (use as a context manager).
 
+    A new store (and its folder) is created on the first row stored, so that a
+    sweep that fails before any row (a scheduler that does not answer) leaves
+    nothing behind.
+
     Args:
         out_dir: The output folder (created if needed).
         design: The design whose rows go in.
@@ -85,19 +89,33 @@ class SweepStore:
                     f"holds a sweep of another design ({_describe(stored)}), this one is "
                     f"{_describe(identity)}: give another --out, or remove that folder",
                 )
+        existing = next(p for p in (self.out_dir, *self.out_dir.parents) if p.exists())
+        if not os.access(existing, os.W_OK):
+            raise ResultFileError(self.out_dir, f"cannot write there ({existing} is read-only)")
+        self._identity = identity
+        self._db: sqlite3.Connection | None = None
+        if self.path.exists():
+            self._open()
+
+    def _open(self) -> sqlite3.Connection:
+        """The database, created (with its folder) on the first write of a new store."""
+        if self._db is not None:
+            return self._db
         try:
             self.out_dir.mkdir(parents=True, exist_ok=True)
-            self._db = sqlite3.connect(self.path)
-            self._db.execute("PRAGMA journal_mode=WAL")  # readers see the rows while it runs
-            self._db.execute("PRAGMA synchronous=NORMAL")  # a commit survives a killed process
-            with self._db:
-                self._db.executescript(_SCHEMA)
-                self._db.execute("INSERT OR IGNORE INTO meta VALUES ('identity', ?)", (identity,))
-                self._db.execute(
-                    "INSERT OR REPLACE INTO meta VALUES ('last_design', ?)", (design.source,)
+            db = sqlite3.connect(self.path)
+            db.execute("PRAGMA journal_mode=WAL")  # readers see the rows while it runs
+            db.execute("PRAGMA synchronous=NORMAL")  # a commit survives a killed process
+            with db:
+                db.executescript(_SCHEMA)
+                db.execute("INSERT OR IGNORE INTO meta VALUES ('identity', ?)", (self._identity,))
+                db.execute(
+                    "INSERT OR REPLACE INTO meta VALUES ('last_design', ?)", (self.design.source,)
                 )
         except (OSError, sqlite3.Error) as exc:
             raise ResultFileError(self.path, f"cannot write the store ({exc})") from None
+        self._db = db
+        return db
 
     def _stored_identity(self) -> str:
         try:
@@ -120,10 +138,14 @@ class SweepStore:
 
     def close(self) -> None:
         """Close the database (every committed row stays)."""
-        self._db.close()
+        if self._db is not None:
+            self._db.close()
+            self._db = None
 
     def done_keys(self) -> set[str]:
         """Keys of every stored row."""
+        if self._db is None:
+            return set()
         return {k for (k,) in self._db.execute("SELECT key FROM rows")}
 
     def add(self, rows: Sequence[Row], results: Sequence[RowResult]) -> int:
@@ -147,17 +169,20 @@ class SweepStore:
             )
             for res in results
         ]
-        with self._db:
-            before = self._db.total_changes
-            self._db.executemany(
+        db = self._open()
+        with db:
+            before = db.total_changes
+            db.executemany(
                 "INSERT OR IGNORE INTO rows VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)", records
             )
-            return self._db.total_changes - before
+            return db.total_changes - before
 
     def results(self, keys: Iterable[str]) -> dict[str, RowResult]:
         """The stored results of ``keys`` (missing keys are left out)."""
         wanted = set(keys)
-        out = {}
+        out: dict[str, RowResult] = {}
+        if self._db is None:
+            return out
         query = (
             "SELECT key, step_length, com_height, msr, feasible, binding, message, "
             "n_evaluations, seconds, worker FROM rows"
