@@ -393,3 +393,24 @@ def test_robot_description_file_is_resolved_and_fingerprinted(tmp_path):
     assert set(design.fingerprint) >= {"description_sha256", "urdf_sha256"}
     problem, _ = design_problem(design.context, design.points()[0], 0.6)
     assert problem.motors[problem.joint_names.index("left_knee")].n == 120.0
+
+
+def test_tasks_carry_no_robot_and_workers_load_each_robot_once(tmp_path):
+    """What travels with a task (the sweep context and a row) is small next to a pickled
+    robot model, and a process builds each geometry's robot once: two gear ratios share
+    one robot object, another thigh length gets its own."""
+    import pickle
+
+    from gaitplan.sweeps.sweep import CONTEXT_KEY, RowJob
+
+    design = load_design(_write(tmp_path, """\
+speeds = [0.5]
+[vary]
+"geometry.l_thigh" = [0.28, 0.29]
+"motors.n" = [90, 110]
+"""))  # fmt: skip
+    task = pickle.dumps((design.context, RowJob(CONTEXT_KEY, design.rows()[0])))
+    (a, _), (b, _), (c, _) = (design_problem(design.context, p, 0.6) for p in design.points()[:3])
+    assert len(task) < len(pickle.dumps(a.robot)) / 10
+    assert a.robot is b.robot and a.robot is not c.robot
+    assert [m.n for m in a.motors][:1] == [90.0] and [m.n for m in b.motors][:1] == [110.0]

@@ -53,7 +53,10 @@ def plot_msr_vs_speed(
 def plot_top_speed(summaries: Sequence[DesignSummary], path: str | os.PathLike[str]) -> Path:
     """Top feasible speed per design (labelled bars, or a ranked curve for many designs)."""
     plt = _pyplot()
-    order = sorted(summaries, key=lambda s: -np.nan_to_num(s.top_speed, nan=-1.0))
+    order = sorted(  # fastest first, the cheaper of equally fast ones first
+        summaries,
+        key=lambda s: (-np.nan_to_num(s.top_speed, nan=-1.0), np.nan_to_num(s.cost, nan=np.inf)),
+    )
     top = np.array([s.top_speed for s in order])
     if len(order) <= MAX_BARS:
         fig, ax = plt.subplots(figsize=(7, 1.5 + 0.3 * len(order)))
