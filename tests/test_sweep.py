@@ -414,3 +414,22 @@ speeds = [0.5]
     assert len(task) < len(pickle.dumps(a.robot)) / 10
     assert a.robot is b.robot and a.robot is not c.robot
     assert [m.n for m in a.motors][:1] == [90.0] and [m.n for m in b.motors][:1] == [110.0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--executor", "dask", "--scheduler", "no address"], "give tcp://HOST:PORT"),
+        (["--scheduler", "tcp://127.0.0.1:8786"], "needs --executor dask"),
+        (["--executor", "dask", "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "workers"),
+    ],
+)
+def test_bad_executor_options_are_refused(tmp_path, capsys, argv, message):
+    """A malformed scheduler address, --scheduler without Dask, --workers with a scheduler:
+    exit 2 with one line naming it, nothing written."""
+    design = _write(tmp_path, 'speeds = [0.5]\n[vary]\n"motors.n" = [50]\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(design), "--out", str(out), *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1, err
+    assert not out.exists()

@@ -47,7 +47,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--batch",
         type=positive_int,
         metavar="N",
-        help="rows per task (default: about 4 tasks a worker, at most 16 rows)",
+        help="rows per Dask task (default: about 4 tasks a worker, at most 16 rows)",
     )
     p.add_argument(
         "--timeout",

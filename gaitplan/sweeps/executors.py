@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
 from collections.abc import Iterable, Iterator
 from concurrent.futures import Executor
 
@@ -30,6 +31,8 @@ from gaitplan.exceptions import ClusterError
 EXECUTORS = ("processes", "dask")
 #: Seconds to wait for a Dask scheduler to answer.
 CONNECT_TIMEOUT = 10.0
+#: A scheduler address: [protocol://]host:port (the host a name, IPv4 or [IPv6]).
+_ADDRESS = re.compile(r"^(?:[a-z]+://)?(?:\[[0-9a-fA-F:]+\]|[^\s:/\[\]]+):\d{1,5}$")
 DASK_INSTALL = "pip install 'gaitplan[dask]'  (or: pip install 'dask[distributed]')"
 
 
@@ -91,6 +94,8 @@ def dask_executor(
     logging.getLogger("distributed").setLevel(logging.ERROR)
     cluster = None
     if scheduler is not None:
+        if not _ADDRESS.match(scheduler):
+            raise ClusterError(scheduler, "not a scheduler address: give tcp://HOST:PORT")
         try:
             client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
