@@ -154,3 +154,13 @@ def test_a_closed_stdout_ends_quietly():
         os.close(write)
     assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
     assert proc.returncode == 141
+
+
+def test_save_and_csv_are_written_both_or_neither(capsys, tmp_path):
+    """The CSV cannot be written (its name is a folder): the .npz written first is removed."""
+    npz, csv = tmp_path / "a.npz", tmp_path / "a.csv"
+    csv.mkdir()
+    code, out, err = _run(capsys, ["evaluate", *GAIT, "--save", str(npz), "--csv", str(csv)])
+    assert code == 2 and str(csv) in err and "wrote" not in out
+    assert not npz.exists()
+    assert [p.name for p in tmp_path.iterdir()] == ["a.csv"]  # no temporary file left

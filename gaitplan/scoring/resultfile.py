@@ -63,13 +63,23 @@ _COLUMNS = {
 }
 
 
-def read_result(path: str | os.PathLike[str], cls: type, arrays: tuple[str, ...]) -> dict:
+#: The format tags a result file may carry (``meta["format"]``).
+FORMATS = ("gaitplan.EvalResult/1",)
+
+
+def read_result(
+    path: str | os.PathLike[str],
+    cls: type,
+    arrays: tuple[str, ...],
+    formats: tuple[str, ...] = FORMATS,
+) -> dict:
     """The constructor arguments of ``cls`` stored in the result file ``path``, checked.
 
     Args:
         path: The .npz file.
         cls: The result dataclass (its field types are the metadata schema).
         arrays: The names of its array fields (stored as .npy members).
+        formats: The accepted format tags.
 
     Raises:
         ResultFileError: the file is missing, not a result archive, corrupt, too
@@ -81,14 +91,14 @@ def read_result(path: str | os.PathLike[str], cls: type, arrays: tuple[str, ...]
         raise ResultFileError(path, "no such file")
     try:
         with zipfile.ZipFile(path) as zf:
-            return _read(path, zf, cls, arrays)
+            return _read(path, zf, cls, arrays, formats)
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError) as exc:
         raise ResultFileError(
             path, f"not a readable result file (corrupt archive: {exc})"
         ) from None
 
 
-def _read(path: Path, zf: zipfile.ZipFile, cls: type, arrays: tuple[str, ...]) -> dict:
+def _read(path: Path, zf: zipfile.ZipFile, cls: type, arrays: tuple[str, ...], formats) -> dict:
     infos = {i.filename: i for i in zf.infolist()}
     for name in ("meta", *arrays):
         if f"{name}.npy" not in infos:
@@ -108,7 +118,7 @@ def _read(path: Path, zf: zipfile.ZipFile, cls: type, arrays: tuple[str, ...]) -
         raise ResultFileError(path, f"member 'meta' is not valid JSON ({exc})") from None
     if not isinstance(meta, dict):
         raise ResultFileError(path, "member 'meta' is not a JSON object")
-    if meta.pop("format", None) != "gaitplan.EvalResult/1":
+    if meta.pop("format", None) not in formats:
         raise ResultFileError(path, "not a gaitplan result file (format tag missing)")
     kwargs = _check_fields(path, cls, meta, "meta", exclude=set(arrays), build=False)
     n_joints = len(kwargs["joint_names"])
