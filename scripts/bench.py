@@ -32,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -59,35 +60,43 @@ def fair_loop(problem: Problem, speed: float, step_length: float, com_height: fl
     """A function running the fair per-sample Pinocchio loop on one candidate; it returns MSR.
 
     The pattern's samples and the leg angles q come from the fast path's closed
-    form (``problem.evaluate``), outside the timed function.
+    form (``problem.evaluate``), outside the timed function. Per sample: one
+    ``computeJointJacobians``; per leg the sole's frame Jacobian, the 6x6
+    Jacobian of the trunk COM relative to the sole, J = -X(c) J_sole, one 6x6
+    solve for qdot and tau = J^T [w F; 0]. Then the supply power and its integral.
     """
     r = problem.evaluate(speed, step_length, com_height)
     robot, model = problem.robot, problem.robot.model
     data = model.createData()
-    legs = [(robot.legs["left"], r.left_sole_vel, r.w_support), (robot.legs["right"],
-            r.right_sole_vel, 1.0 - r.w_support)]  # fmt: skip
-    cols = {leg.name: [r.joint_names.index(j) for j in leg.joint_names] for leg, _, _ in legs}
-    q_full = configuration(robot, r.com, {leg.name: r.q[:, cols[leg.name]] for leg, _, _ in legs})
-    coeffs = problem.coeffs
-    zeros = np.zeros(3)
+    n = r.t.size
+    zeros = np.zeros((n, 3))
+    legs = []
+    for leg, sole_vel, share in (
+        (robot.legs["left"], r.left_sole_vel, r.w_support),
+        (robot.legs["right"], r.right_sole_vel, 1.0 - r.w_support),
+    ):
+        cols = np.array([r.joint_names.index(j) for j in leg.joint_names])
+        rhs_v = np.concatenate([r.com_vel - sole_vel, zeros], axis=1)  # (N, 6)
+        rhs_f = np.concatenate([share[:, None] * r.force, zeros], axis=1)  # (N, 6)
+        legs.append((leg.sole_frame, np.array(leg.v_idx), cols, rhs_v, rhs_f))
+    leg_q = {leg.name: r.q[:, [r.joint_names.index(j) for j in leg.joint_names]]
+             for leg in robot.legs.values()}  # fmt: skip
+    q_full = configuration(robot, r.com, leg_q)
+    skews = [pin.skew(c) for c in r.com]  # the trunk COM point, world axes
+    coeffs, regeneration = problem.coeffs, problem.options.regeneration
 
     def run() -> float:
         qd = np.empty_like(r.q)
         tau = np.empty_like(r.q)
-        for k in range(r.t.size):
+        for k in range(n):
             pin.computeJointJacobians(model, data, q_full[k])
-            pin.updateFramePlacements(model, data)
-            c = data.oMf[robot.com_frame].translation
-            for leg, sole_vel, share in legs:
-                J_sole = pin.getFrameJacobian(model, data, leg.sole_frame, pin.WORLD)
-                J_sole = J_sole[:, list(leg.v_idx)]
+            for frame, v_idx, cols, rhs_v, rhs_f in legs:
+                J_sole = pin.getFrameJacobian(model, data, frame, pin.WORLD)[:, v_idx]
                 J = -J_sole
-                J[:3] += np.cross(c, J_sole[3:].T).T
-                v = np.concatenate([r.com_vel[k] - sole_vel[k], zeros])
-                qd[k, cols[leg.name]] = np.linalg.solve(J, v)
-                tau[k, cols[leg.name]] = J.T @ np.concatenate([share[k] * r.force[k], zeros])
-        power = supply_power(tau, qd, coeffs, problem.options.regeneration)
-        energy = integrate(power, r.t)
+                J[:3] += skews[k] @ J_sole[3:]
+                qd[k, cols] = np.linalg.solve(J, rhs_v[k])
+                tau[k, cols] = J.T @ rhs_f[k]
+        energy = integrate(supply_power(tau, qd, coeffs, regeneration), r.t)
         return float(specific_resistance(energy, robot.mass, problem.gravity, step_length))
 
     return run
@@ -105,7 +114,12 @@ def bench_candidates(batch: int, repeat: int) -> dict:
     b = ref.score(V, S[:3], z[:3]).msr
     agreement = float(np.max(np.abs(a - b) / b))
     loops = [fair_loop(fast, V, S[i], z[i]) for i in range(3)]
-    fair = float(np.max([abs(loop() - m) / m for loop, m in zip(loops, a, strict=True)]))
+    fair = max(abs(loop() - m) / m for loop, m in zip(loops, a, strict=True))
+    # and where qdot matters: motor friction, no regeneration
+    lossy = fast.replace(motors=replace(fast.motors, F_v=1e-4)).with_options(regeneration=False)
+    m_lossy = lossy.score(V, S[:3], z[:3]).msr
+    fair = float(max(fair, *(abs(fair_loop(lossy, V, S[i], z[i])() - m_lossy[i]) / m_lossy[i]
+                             for i in range(3))))  # fmt: skip
     if not fair <= FAIR_LOOP_RTOL:
         raise AssertionError(f"fair loop MSR differs from the fast path's by {fair:.1e}")
     batched = _median_ms(lambda: fast.score(V, S, z), repeat, per=batch)
