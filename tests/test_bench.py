@@ -1,0 +1,36 @@
+"""scripts/bench.py: its fair per-sample Pinocchio loop computes the fast path's MSR."""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from gaitplan.scoring.problem import Problem
+
+BENCH = Path(__file__).resolve().parents[1] / "scripts" / "bench.py"
+
+
+@pytest.fixture(scope="module")
+def bench():
+    spec = importlib.util.spec_from_file_location("bench", BENCH)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("lossy", [False, True])
+def test_fair_loop_gives_the_fast_paths_msr(bench, paper_robot, lossy):
+    """The loop (per sample one computeJointJacobians, a 6x6 solve per leg for qdot and
+    tau = J^T [w F; 0]) gives the MSR of the vectorised closed form to 1e-9, with regeneration
+    and F_v = 0 (heat only) and with F_v > 0 and no regeneration, where qdot matters."""
+    problem = Problem(robot=paper_robot)
+    if lossy:
+        problem = problem.replace(motors=replace(problem.motors, F_v=1e-4)).with_options(
+            regeneration=False
+        )
+    for V, S, z in ((0.8, 0.3, 0.7), (0.4, 0.15, 0.8)):
+        fast = float(problem.score(V, [S], [z]).msr[0])
+        assert bench.fair_loop(problem, V, S, z)() == pytest.approx(fast, rel=bench.FAIR_LOOP_RTOL)
