@@ -1,0 +1,41 @@
+"""The main job's own contracts: file names of speeds, the progress bar's count."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from gaitplan.cli import main
+from gaitplan.search.main_job import speed_label
+
+
+def test_speed_labels_are_unique_and_keep_two_decimals():
+    """Two decimals where they suffice (V0.40, V1.25), more where they do not; distinct speeds
+    of the default range and of close pairs get distinct labels that read back as the speed."""
+    assert speed_label(0.4) == "0.40" and speed_label(1.25) == "1.25" and speed_label(2.0) == "2.00"
+    assert speed_label(0.401) == "0.401" and speed_label(0.404) == "0.404"
+    speeds = [round(0.1 * i, 10) for i in range(1, 21)] + [0.401, 0.404, 0.4005, 1.23456]
+    labels = [speed_label(v) for v in speeds]
+    assert len(set(labels)) == len(labels)
+    for lab, v in zip(labels, speeds, strict=True):
+        assert float(lab) == pytest.approx(v, abs=1e-12)
+
+
+def test_progress_bar_counts_speeds(capsys, tmp_path):
+    """With three speeds the bar (one line per update off a terminal) counts 1/3, 2/3, 3/3, each
+    once, and never more than the number of speeds (the Fig. 5 map is not a speed)."""
+    code = main(["run", "--speeds", "0.4,0.8,1.2", "--out", str(tmp_path / "r"),
+                 "--workers", "1", "--no-plots"])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 0, err
+    counts = re.findall(r"\] (\d+)/(\d+) ", err)
+    assert sorted(counts) == [("1", "3"), ("2", "3"), ("3", "3")]
+
+
+def test_repeated_speeds_are_refused(capsys, tmp_path):
+    """Two speeds with the same file label are refused with one line naming them."""
+    code = main(["run", "--speeds", "0.4,0.4", "--out", str(tmp_path / "r"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "0.40" in err
+    assert not (tmp_path / "r").exists()
