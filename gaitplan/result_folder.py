@@ -11,14 +11,18 @@ available (not Linux, a filesystem without it) the swap is two renames, and an
 interruption between them leaves ``OUT`` absent with the previous run kept
 beside it as ``.OUT.old-*``.
 
+An ``OUT`` that is a mount point cannot be renamed: there the runs are kept
+inside it and a symbolic link names the current one (the pointer layout of
+:class:`ResultFolder`), which one rename switches.
+
 Every run writes ``manifest.json``: its run id and the SHA-256 of every other
 file, so that a reader can check that a folder is one run. A staging folder of
 a run that was killed is removed by the next run into the same ``OUT``.
 
 Refused before any work (:class:`~gaitplan.exceptions.ResultFileError`): an
-``OUT`` that is a file, not writable, a mount point (it cannot be swapped:
-write into a folder inside it), or a non-empty folder without a gaitplan run in
-it (it would be replaced as a whole); a parent folder that cannot be written.
+``OUT`` that is a file, not writable, or a non-empty folder without a gaitplan
+run in it (it would be replaced as a whole); a mount point holding other files;
+a parent folder that cannot be written.
 
 Testing hook: with ``GAITPLAN_HOLD_AT=<point>`` and ``GAITPLAN_HOLD_FILE=<path>``
 in the environment, a run that reaches the checkpoint ``<point>`` writes
@@ -142,39 +146,65 @@ def read_manifest(folder: str | os.PathLike[str]) -> dict:
     return data
 
 
-class ResultFolder:
-    """A run's output folder, staged beside it and swapped in whole by :meth:`commit`.
+#: The pointer layout (``OUT`` a mount point): the runs' folder and the link to the current run.
+RUNS = ".gaitplan-runs"
+CURRENT = ".gaitplan-current"
 
-    Creating one checks everything that could make the final swap fail, so a
-    bad ``OUT`` is refused before any work. Use as a context manager: the
-    staging folder is removed when the block raises (or is interrupted).
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+class ResultFolder:
+    """A run's output folder, staged on its filesystem and put in place whole by :meth:`commit`.
+
+    Two layouts (docs/model.md, "Sweeps and result folders"):
+
+    * ``"swap"`` (an ordinary folder): the staging folder is a sibling of ``OUT``
+      and :meth:`commit` exchanges the two.
+    * ``"pointer"`` (``OUT`` is a mount point, which cannot be renamed): the runs
+      live in ``OUT/.gaitplan-runs/``, ``OUT/.gaitplan-current`` is a symbolic
+      link to the current one, and each top-level entry of a run appears in
+      ``OUT`` as a link through ``.gaitplan-current``; :meth:`commit` replaces
+      that one link atomically, so every path in ``OUT`` switches from the
+      previous run to the new one at the same instant (an entry of only one of
+      the two runs is a dangling link, which cannot be opened, while the other
+      run is current; it is removed after the switch).
+
+    Creating one checks everything that could make the commit fail, so a bad
+    ``OUT`` is refused before any work. Use as a context manager: the staging
+    folder is removed when the block raises (or is interrupted).
 
     Attributes:
         out: The output folder (symbolic links resolved).
+        layout: "swap" or "pointer".
         staging: Where the run writes its files.
         run_id: A fresh id of this run (recorded in the manifest).
     """
 
     def __init__(self, out: str | os.PathLike[str]):
         given = Path(out)
-        out_path = Path(os.path.realpath(given)) if given.is_symlink() else given.absolute()
-        self.out = out_path
+        self.out = Path(os.path.realpath(given)) if given.is_symlink() else given.absolute()
         self.run_id = uuid.uuid4().hex
-        self._check()
-        parent = self.out.parent
-        self._remove_leftovers(parent)
+        self.layout = self._check()
+        self._committed = False
+        self._switched = False
+        if self.layout == "pointer":
+            home, prefix = self.out / RUNS, f"{os.getpid()}-"
+        else:
+            home, prefix = self.out.parent, f".{self.out.name}.staging-{os.getpid()}-"
         try:
-            self.staging = Path(
-                tempfile.mkdtemp(prefix=f".{self.out.name}.staging-{os.getpid()}-", dir=parent)
-            )
+            home.mkdir(exist_ok=True)
+            self._remove_leftovers()
+            self.staging = Path(tempfile.mkdtemp(prefix=prefix, dir=home))
+            os.chmod(self.staging, 0o777 & ~_umask())  # as mkdir would make it, not 0700
         except OSError as exc:
             raise ResultFileError(given, f"cannot write there ({exc.strerror})") from None
-        umask = os.umask(0o022)
-        os.umask(umask)
-        os.chmod(self.staging, 0o777 & ~umask)  # a folder as mkdir would make it, not 0700
-        self._committed = False
 
-    def _check(self) -> None:
+    def _check(self) -> str:
+        """Refuse an unusable ``OUT``; its layout."""
         out = self.out
         if out.exists() and not out.is_dir():
             raise ResultFileError(out, "exists and is not a folder")
@@ -186,31 +216,54 @@ class ResultFolder:
                 raise ResultFileError(out, f"cannot create its folder ({exc.strerror})") from None
         if not parent.is_dir():
             raise ResultFileError(out, f"{parent} is not a folder")
+        if not out.is_dir():
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise ResultFileError(out, f"its folder {parent} is not writable")
+            return "swap"
+        if not os.access(out, os.W_OK | os.X_OK):
+            raise ResultFileError(out, "is not writable")
+        mount = os.path.ismount(out) or out.stat().st_dev != parent.stat().st_dev
+        pointer = (out / CURRENT).is_symlink()
+        entries = [p for p in out.iterdir() if p.name != RUNS]
+        if mount or pointer:
+            if entries and not pointer:
+                raise ResultFileError(
+                    out,
+                    "is a mount point that holds files of no gaitplan run of its own; "
+                    "give an empty one or a folder inside it",
+                )
+            return "pointer"
+        if entries and not is_run_folder(out):
+            raise ResultFileError(
+                out,
+                "is a folder that holds no gaitplan run, and a run replaces its folder "
+                "as a whole; give a new or empty folder",
+            )
         if not os.access(parent, os.W_OK | os.X_OK):
             raise ResultFileError(out, f"its folder {parent} is not writable")
-        if out.is_dir():
-            if os.path.ismount(out) or out.stat().st_dev != parent.stat().st_dev:
-                raise ResultFileError(
-                    out,
-                    "is a mount point, which a run cannot replace as a whole; "
-                    "write into a folder inside it",
-                )
-            if not os.access(out, os.W_OK | os.X_OK):
-                raise ResultFileError(out, "is not writable")
-            if any(out.iterdir()) and not is_run_folder(out):
-                raise ResultFileError(
-                    out,
-                    "is a folder that holds no gaitplan run, and a run replaces its folder "
-                    "as a whole; give a new or empty folder",
-                )
+        return "swap"
 
-    def _remove_leftovers(self, parent: Path) -> None:
-        """Staging and old folders of killed runs into the same ``OUT``."""
+    def _remove_leftovers(self) -> None:
+        """What killed runs into the same ``OUT`` left: staging, old and unused runs."""
+        if self.layout == "pointer":
+            current = os.readlink(self.out / CURRENT) if (self.out / CURRENT).is_symlink() else ""
+            for p in (self.out / RUNS).iterdir():
+                pid = p.name.split("-", 1)[0]
+                if f"{RUNS}/{p.name}" != current and pid.isdigit() and not _pid_alive(int(pid)):
+                    shutil.rmtree(p, ignore_errors=True)
+            self._remove_dangling()
+            return
         for kind in ("staging", "old"):
-            for p in parent.glob(f".{self.out.name}.{kind}-*"):
+            for p in self.out.parent.glob(f".{self.out.name}.{kind}-*"):
                 pid = p.name.split(f".{kind}-", 1)[1].split("-", 1)[0]
                 if pid.isdigit() and not _pid_alive(int(pid)) and p.is_dir():
                     shutil.rmtree(p, ignore_errors=True)
+
+    def _remove_dangling(self) -> None:
+        """Top-level links through ``.gaitplan-current`` to an entry the current run lacks."""
+        for p in self.out.iterdir():
+            if p.is_symlink() and os.readlink(p).startswith(CURRENT + "/") and not p.exists():
+                p.unlink()
 
     def __enter__(self) -> ResultFolder:
         return self
@@ -220,22 +273,22 @@ class ResultFolder:
             self.discard()
 
     def discard(self) -> None:
-        """Remove the staging folder (and whatever it holds)."""
-        shutil.rmtree(self.staging, ignore_errors=True)
+        """Remove the staging folder (and whatever it holds), unless it is now the current run."""
+        if not self._switched:
+            shutil.rmtree(self.staging, ignore_errors=True)
 
     def commit(self, command: str = "") -> list[Path]:
-        """Write the manifest, swap the staging folder in as ``OUT``, delete the previous run.
+        """Write the manifest, put the run in place as ``OUT``, delete the previous run.
 
         An exception at any point (a signal's) leaves ``OUT`` whole: before the
-        swap the previous run, after it the new one (the staging path then holds
-        the previous run, which :meth:`discard` removes).
+        switch the previous run, after it the new one.
 
         Returns:
-            The files of the run, at their final paths.
+            The files of the run, at their paths under ``OUT``.
 
         Raises:
-            ResultFileError: a file cannot be written or the folders cannot be swapped
-                (the previous run is then untouched).
+            ResultFileError: a file cannot be written or the run cannot be put in
+                place (the previous run is then untouched).
         """
         try:
             digests = file_digests(self.staging)
@@ -249,32 +302,54 @@ class ResultFolder:
             for rel in [*digests, MANIFEST]:
                 with open(self.staging / rel, "rb") as fh:
                     os.fsync(fh.fileno())
-            for d in {(self.staging / rel).parent for rel in digests}:
+            for d in {(self.staging / rel).parent for rel in digests} | {self.staging}:
                 _fsync_dir(d)
         except OSError as exc:
             raise ResultFileError(self.out, f"cannot write the run ({exc.strerror})") from None
         checkpoint("before_commit")
-        self._swap()
+        try:
+            if self.layout == "pointer":
+                self._switch()
+            else:
+                self._swap()
+        except OSError as exc:
+            raise ResultFileError(
+                self.out, f"cannot put the run in place ({exc.strerror})"
+            ) from None
         self._committed = True
         return [self.out / rel for rel in [*digests, MANIFEST]]
 
     def _swap(self) -> None:
         out, staging = self.out, self.staging
-        try:
-            if out.exists() and _exchange(staging, out):
-                _fsync_dir(out.parent)
-                checkpoint("exchanged")
-                shutil.rmtree(staging, ignore_errors=True)  # now the previous run
-                return
-            if out.exists():  # no exchange here: two renames
-                old = Path(
-                    tempfile.mkdtemp(prefix=f".{out.name}.old-{os.getpid()}-", dir=out.parent)
-                )
-                os.replace(out, old / "run")
-                os.replace(staging, out)
-                shutil.rmtree(old, ignore_errors=True)
-            else:
-                os.replace(staging, out)
+        if out.exists() and _exchange(staging, out):
             _fsync_dir(out.parent)
-        except OSError as exc:
-            raise ResultFileError(out, f"cannot replace the folder ({exc.strerror})") from None
+            checkpoint("exchanged")
+            shutil.rmtree(staging, ignore_errors=True)  # now the previous run
+            return
+        if out.exists():  # no exchange here: two renames
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-{os.getpid()}-", dir=out.parent))
+            os.replace(out, old / "run")
+            os.replace(staging, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(staging, out)
+        _fsync_dir(out.parent)
+
+    def _switch(self) -> None:
+        out = self.out
+        names = sorted(p.name for p in self.staging.iterdir())
+        for name in names:
+            link = out / name
+            if not link.is_symlink():
+                os.symlink(f"{CURRENT}/{name}", link)  # dangling until the switch
+        tmp = out / f"{CURRENT}.{os.getpid()}.tmp"
+        tmp.unlink(missing_ok=True)
+        os.symlink(f"{RUNS}/{self.staging.name}", tmp)
+        previous = os.readlink(out / CURRENT) if (out / CURRENT).is_symlink() else None
+        os.replace(tmp, out / CURRENT)  # the switch: one atomic rename
+        self._switched = True
+        _fsync_dir(out)
+        checkpoint("exchanged")
+        self._remove_dangling()
+        if previous is not None and previous != f"{RUNS}/{self.staging.name}":
+            shutil.rmtree(out / previous, ignore_errors=True)

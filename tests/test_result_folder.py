@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from gaitplan.exceptions import ResultFileError
-from gaitplan.result_folder import ResultFolder, read_manifest
+from gaitplan.result_folder import CURRENT, ResultFolder, read_manifest
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_OPT = ROOT / "scripts" / "run_opt.py"
@@ -54,9 +54,22 @@ def _wait_for(condition, what: str, timeout: float = TIMEOUT) -> None:
         time.sleep(0.05)
 
 
-def one_run(folder: Path) -> str:
-    """Check that ``folder`` holds exactly one whole run; returns its run id."""
-    manifest = read_manifest(folder)
+def one_run(out: Path) -> str:
+    """Check that ``out`` holds exactly one whole run; returns its run id.
+
+    In the pointer layout (a mount point) the run is the folder ``.gaitplan-current`` links
+    to, and the top-level entries of ``out`` that open are links into it, one per entry (an
+    entry of the other run only is a link that does not open, until the next run removes it).
+    """
+    folder = out
+    if (out / CURRENT).is_symlink():
+        folder = (out / CURRENT).resolve()
+        opens = {p.name for p in out.iterdir() if not p.name.startswith(".gaitplan-")
+                 and p.exists()}  # fmt: skip
+        assert opens == {p.name for p in folder.iterdir()}
+        for name in opens:
+            assert (out / name).is_symlink(), name
+    manifest = read_manifest(out)
     on_disk = {p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file()}
     assert on_disk == set(manifest["files"]) | {"manifest.json"}, on_disk ^ set(manifest["files"])
     for rel, digest in manifest["files"].items():
@@ -267,15 +280,77 @@ def tmpfs(tmp_path):
     subprocess.run(["umount", str(mnt)], check=False)
 
 
-def test_a_mount_point_out_is_refused_before_any_work(tmpfs, capsys):
-    """--out on a mount point (which cannot be swapped whole) is refused at once, naming the
-    fix, before any optimisation."""
+@pytest.fixture
+def big_tmpfs(tmp_path):
+    """A tmpfs of 8 MB mounted at tmp_path/mnt (skips where mounting is not allowed)."""
+    mnt = tmp_path / "mnt"
+    if not _mount_tmpfs(mnt, "8m"):
+        pytest.skip("cannot mount a tmpfs here (needs root)")
+    yield mnt
+    subprocess.run(["umount", str(mnt)], check=False)
+
+
+@pytest.mark.parametrize(
+    ("point", "sig"),
+    [
+        (None, None),
+        ("before_commit", signal.SIGKILL),
+        ("exchanged", signal.SIGKILL),
+        ("exchanged", signal.SIGTERM),
+    ],
+)
+def test_a_mount_point_out_holds_one_whole_run(big_tmpfs, tmp_path, point, sig):
+    """--out on a mount point (which cannot be renamed) keeps its runs inside it and links the
+    current one: after a first run, and after a second one interrupted before or after the
+    switch, every path in the folder opens one whole run (the earlier one before the switch),
+    and the next run removes what an interrupted one left."""
+    out = big_tmpfs
+    first = subprocess.run([sys.executable, str(RUN_OPT), "--out", str(out), *EARLIER],
+                           env=_env(), capture_output=True, text=True, timeout=TIMEOUT)  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    first_id = one_run(out)
+    assert (out / "optimal_gaits.csv").resolve().parent.parent == out / ".gaitplan-runs"
+    if point is None:
+        return
+    marker = tmp_path / "held"
+    proc = subprocess.Popen(
+        [sys.executable, str(RUN_OPT), "--out", str(out), *NEW],
+        env=_env(GAITPLAN_HOLD_AT=point, GAITPLAN_HOLD_FILE=str(marker)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        _wait_for(lambda: marker.exists() or proc.poll() is not None, f"checkpoint {point}")
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(sig)
+        proc.communicate(timeout=TIMEOUT)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    run_id = one_run(out)
+    if point == "before_commit":
+        assert run_id == first_id
+    else:
+        assert run_id != first_id
+    again = subprocess.run([sys.executable, str(RUN_OPT), "--out", str(out), *NEW],
+                           env=_env(), capture_output=True, text=True, timeout=TIMEOUT)  # fmt: skip
+    assert again.returncode == 0, again.stderr
+    one_run(out)
+    assert len(list((out / ".gaitplan-runs").iterdir())) == 1
+    assert all(p.exists() for p in out.iterdir())  # no link left that does not open
+
+
+def test_a_mount_point_with_other_files_is_refused_before_any_work(tmpfs, capsys):
+    """A mount point that already holds files of no gaitplan run is refused at once."""
     from gaitplan.cli import main
 
+    (tmpfs / "notes.txt").write_text("mine")
     code = main(["run", "--speeds", "0.4", "--out", str(tmpfs), "--quiet"])
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and "mount point" in err
-    assert list(tmpfs.iterdir()) == []
+    assert [p.name for p in tmpfs.iterdir()] == ["notes.txt"]
 
 
 def test_a_full_disk_is_one_line_and_leaves_nothing(tmpfs):
