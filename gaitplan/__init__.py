@@ -29,15 +29,14 @@ from gaitplan.model.pattern import GaitBatch, StepPattern, StepSamples
 from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
 from gaitplan.model.walk import Walk, walk
 from gaitplan.robot.biped import Leg, Robot, load_paper_robot
-from gaitplan.scoring.energy import PowerCoefficients, power_coefficients
-from gaitplan.scoring.problem import (
+from gaitplan.scoring.constraints import (
     CONSTRAINT_NAMES,
-    EvalResult,
-    ModelOptions,
-    Problem,
-    Scores,
-    evaluate,
+    DEFAULT_CONSTRAINTS,
+    Constraint,
+    ConstraintResult,
 )
+from gaitplan.scoring.energy import PowerCoefficients, power_coefficients
+from gaitplan.scoring.problem import EvalResult, ModelOptions, Problem, Scores, evaluate
 from gaitplan.search.optimizer import (
     Bounds,
     FeasibilityMap,
@@ -67,9 +66,12 @@ def __getattr__(name: str):
 
 __all__ = [
     "CONSTRAINT_NAMES",
+    "DEFAULT_CONSTRAINTS",
     "METHODS",
     "BipedParams",
     "Bounds",
+    "Constraint",
+    "ConstraintResult",
     "EvalResult",
     "FeasibilityMap",
     "FeasibilityMapJob",

@@ -10,19 +10,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
+from gaitplan.model.azr import zmp_distance
 from gaitplan.model.forces import com_force
 from gaitplan.model.params import FootParams, GaitParams, Limits
 from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, SSP, COMState, GaitBatch, StepSamples
 from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
-from gaitplan.scoring.constraints import (
-    ConstraintResult,
-    friction,
-    geometry_result,
-    yaw_moment,
-    yaw_moment_values,
-    zmp_distance,
-    zmp_stability,
-)
+from gaitplan.scoring.constraints import ConstraintResult, worst_over_step
+from gaitplan.scoring.constraints.friction import friction
+from gaitplan.scoring.constraints.yaw import yaw_moment, yaw_moment_values
+from gaitplan.scoring.constraints.zmp import zmp_stability
 
 G = 9.81
 GAIT = GaitParams(0.4, 0.3, 0.5)
@@ -113,7 +109,7 @@ def test_sc_reports_the_worst_excursion_and_when():
     assert isinstance(res.ok, bool) and not res.ok
     assert res.worst == pytest.approx(0.01, abs=1e-15)
     assert res.time == pytest.approx(smp.t[0, 6])
-    assert res.limit == 0.0 and res.name == "SC"
+    assert res.limit == 0.0 and res.name == "zmp"
     p[6] = 0.0
     res = zmp_stability(_with_zmp(pat, p, q, np.full(n, SSP)), pat)
     assert res.ok and res.worst == pytest.approx(-min(FOOT.azr_half_length, FOOT.azr_half_width))
@@ -205,22 +201,23 @@ def test_batch_results_equal_single_results():
 
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.floats(0.0, 1.0), min_size=2, max_size=40), st.floats(0.1, 1.0))
-def test_geometry_result_takes_the_maximum_extension(ext, limit):
-    """GC: worst = max |hip - ankle|, time of that sample, ok iff worst <= limit; (N,) gives
-    floats/bool, (K, N) gives (K,) arrays."""
-    ext = np.array(ext)
-    t = np.linspace(-0.5, 0.5, ext.size)
-    res = geometry_result(ext, t, limit)
-    assert res.name == "GC" and res.worst == ext.max() and res.time == t[np.argmax(ext)]
-    assert res.ok == (ext.max() <= limit) and isinstance(res.ok, bool)
-    two = geometry_result(np.vstack([ext, ext[::-1]]), np.vstack([t, t]), limit)
-    assert two.worst.shape == (2,) and np.all(two.worst == ext.max())
-    assert two.time[1] == t[np.argmax(ext[::-1])]
+def test_worst_over_step_takes_the_maximum(value, limit):
+    """worst = max of the values, time of that sample, ok iff worst <= limit, margin the slack
+    over the scale; (1, N) with single=True gives floats/bool, (K, N) gives (K,) arrays."""
+    value = np.array(value)
+    t = np.linspace(-0.5, 0.5, value.size)
+    res = worst_over_step("x", value[None], t, limit, scale=2.0, single=True)
+    assert res.name == "x" and res.worst == value.max() and res.time == t[np.argmax(value)]
+    assert res.ok == (value.max() <= limit) and isinstance(res.ok, bool)
+    assert res.margin == pytest.approx((limit - value.max()) / 2.0, abs=1e-15)
+    two = worst_over_step("x", np.vstack([value, value[::-1]]), np.vstack([t, t]), limit)
+    assert two.worst.shape == (2,) and np.all(two.worst == value.max())
+    assert two.time[1] == t[np.argmax(value[::-1])]
 
 
 def test_constraint_result_is_frozen():
     """ConstraintResult is immutable (a frozen dataclass)."""
-    res = geometry_result(np.array([0.1, 0.2]), np.array([0.0, 1.0]), 0.5)
+    res = worst_over_step("x", np.array([[0.1, 0.2]]), np.array([0.0, 1.0]), 0.5)
     assert isinstance(res, ConstraintResult)
     with pytest.raises(dataclasses.FrozenInstanceError):
         res.ok = False  # type: ignore[misc]

@@ -8,7 +8,8 @@ import pytest
 
 from gaitplan.exceptions import ParameterError, ResultFileError
 from gaitplan.model.params import FootParams
-from gaitplan.scoring.problem import CONSTRAINT_NAMES, EvalResult, ModelOptions, Problem
+from gaitplan.scoring.constraints import CONSTRAINT_NAMES
+from gaitplan.scoring.problem import EvalResult, ModelOptions, Problem
 
 
 @pytest.fixture(scope="module")

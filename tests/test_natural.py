@@ -10,6 +10,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from gaitplan.exceptions import ParameterError
+from gaitplan.model.azr import zmp_distance
 from gaitplan.model.natural import (
     HARMONICS_MAX,
     Natural1Pattern,
@@ -19,7 +20,6 @@ from gaitplan.model.natural import (
 )
 from gaitplan.model.params import FootParams, GaitParams
 from gaitplan.model.pattern import SSP, GaitBatch
-from gaitplan.scoring.constraints import zmp_distance
 
 CLASSES = (Natural1Pattern, Natural2Pattern)
 

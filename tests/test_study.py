@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gaitplan.scoring.problem import CONSTRAINT_NAMES, ModelOptions, Problem
+from gaitplan.scoring.constraints import CONSTRAINT_NAMES
+from gaitplan.scoring.problem import ModelOptions, Problem
 from gaitplan.studies.jobs import SCRelaxedProblem, StudyPlan, plan_reading, plan_sensitivity
 from gaitplan.studies.records import Fig5Study, OptimumRecord
 from gaitplan.studies.report import extract_data, render_report

@@ -21,11 +21,20 @@ EXIT_ERROR = 2
 
 def add_model_arguments(p: argparse.ArgumentParser) -> None:
     """Options that choose the pattern, the model readings and the limits."""
+    from gaitplan.model.forces import FORCE_CONVENTIONS
     from gaitplan.model.methods import METHODS
-    from gaitplan.model.params import FootParams, Limits, MotorParams
-    from gaitplan.scoring.problem import COEFFICIENTS, FORCE_CONVENTIONS, KINEMATICS
+    from gaitplan.model.params import (
+        DEFAULT_CLEARANCE,
+        DEFAULT_DSP_RATIO,
+        DEFAULT_STEP_WIDTH,
+        FootParams,
+        Limits,
+        MotorParams,
+    )
+    from gaitplan.scoring.energy import COEFFICIENTS
+    from gaitplan.scoring.options import KINEMATICS, ModelOptions
 
-    foot, lim, mot = FootParams(), Limits(), MotorParams()
+    foot, lim, mot, opt = FootParams(), Limits(), MotorParams(), ModelOptions()
     g = p.add_argument_group("pattern and model")
     g.add_argument(
         "--robot",
@@ -45,22 +54,22 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--method",
         choices=tuple(METHODS),
-        default="proposed",
-        help="COM/ZMP pattern (default proposed)",
+        default=opt.method,
+        help=f"COM/ZMP pattern (default {opt.method})",
     )
     g.add_argument(
         "--force-convention",
         choices=FORCE_CONVENTIONS,
-        default="physical",
+        default=opt.force_convention,
         help="leg force F = m(xdd, ydd, g) (physical) or the paper's printed "
-        "m(g - rdd) (as_printed) (default physical)",
+        f"m(g - rdd) (as_printed) (default {opt.force_convention})",
     )
     g.add_argument(
         "--coefficients",
         choices=COEFFICIENTS,
-        default="consistent",
+        default=opt.coefficients,
         help="energy coefficients derived from the motor model (consistent) or "
-        "as printed in the paper's eq. 9 (default consistent)",
+        f"as printed in the paper's eq. 9 (default {opt.coefficients})",
     )
     g.add_argument(
         "--no-regeneration",
@@ -101,34 +110,35 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
         type=non_negative_float,
         default=None,
         metavar="W",
-        help="step width W [m] (default: the robot's stance width, 0.12 for the paper's)",
+        help="step width W [m] (default: the robot's stance width, "
+        f"{DEFAULT_STEP_WIDTH:g} for the paper's)",
     )
     g.add_argument(
         "--clearance",
         type=non_negative_float,
-        default=0.03,
+        default=DEFAULT_CLEARANCE,
         metavar="C",
-        help="swing foot clearance C [m] (default 0.03)",
+        help=f"swing foot clearance C [m] (default {DEFAULT_CLEARANCE:g})",
     )
     g.add_argument(
         "--dsp-ratio",
         type=open_interval_fraction,
-        default=0.2,
+        default=DEFAULT_DSP_RATIO,
         metavar="R",
-        help="double-support share of the step (default 0.2)",
+        help=f"double-support share of the step (default {DEFAULT_DSP_RATIO:g})",
     )
     g.add_argument(
         "--samples",
         type=positive_int,
-        default=64,
+        default=opt.n_samples,
         metavar="N",
-        help="uniform time samples per step, phase boundaries added (default 64)",
+        help=f"uniform time samples per step, phase boundaries added (default {opt.n_samples})",
     )
     g.add_argument(
         "--kinematics",
         choices=KINEMATICS,
-        default="fast",
-        help="closed-form fast path or per-sample Pinocchio reference",
+        default=opt.kinematics,
+        help=f"closed-form fast path or per-sample Pinocchio reference (default {opt.kinematics})",
     )
 
 
@@ -208,8 +218,7 @@ def problem_from_args(args: argparse.Namespace, description=None, robot=None):
     if robot is None:
         robot = description.load()
     check_sole(description, robot)
-    leg_joints = {j for leg in robot.legs.values() for j in leg.joint_names}
-    motors = description.joint_motors(tuple(j for j in robot.joint_names if j in leg_joints))
+    motors = description.joint_motors(robot.leg_joint_names)
     if args.viscous_friction is not None:
         motors = [dataclasses.replace(m, F_v=args.viscous_friction) for m in motors]
     return description.problem(

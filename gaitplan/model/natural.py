@@ -66,9 +66,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitplan.exceptions import ParameterError
+from gaitplan.model.azr import zmp_distance
 from gaitplan.model.params import FootParams, GaitParams
 from gaitplan.model.pattern import COMState, GaitBatch, StepPattern
-from gaitplan.scoring.constraints import zmp_distance
 
 #: Automatic choice of the number of sagittal harmonics N (option ``harmonics=None``):
 #: ``N = ceil(HARMONICS_GAIN sqrt(P))`` clipped to [HARMONICS_MIN, HARMONICS_MAX], with
@@ -312,7 +312,7 @@ class AZRExcursion:
     """Where and by how much a pattern's ZMP leaves its allowed region, per candidate.
 
     Scalars for a single gait, (K,) arrays for a batch. The distance is that of
-    :func:`~gaitplan.scoring.constraints.zmp_distance` (the SC constraint): to the support
+    :func:`~gaitplan.model.azr.zmp_distance` (the SC constraint): to the support
     sole's AZR in single support, to the hull of both AZRs in double support.
 
     Attributes:
@@ -336,7 +336,7 @@ class AZRExcursion:
 def azr_excursion(pattern: StepPattern, n_samples: int = 400) -> AZRExcursion:
     """Where the ZMP a pattern follows leaves the AZR (or its DSP hull), and by how much.
 
-    A reading of :func:`~gaitplan.scoring.constraints.zmp_distance` on the step sampled by
+    A reading of :func:`~gaitplan.model.azr.zmp_distance` on the step sampled by
     :meth:`~gaitplan.model.pattern.StepPattern.sample`; any pattern works, it is meant for
     the natural-ZMP baselines whose smoothed ZMP may cross the AZR edge near the
     reference's kinks.

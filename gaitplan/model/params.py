@@ -12,7 +12,11 @@ from dataclasses import dataclass, fields
 
 from gaitplan.exceptions import ParameterError
 
-GRAVITY = 9.81  # [m/s^2], MODEL.md section 1
+GRAVITY = 9.81  # [m/s^2], docs/model.md, "Frames and one step"
+#: Defaults of the gait scalars shared by GaitParams, GaitBatch, Problem and the CLI.
+DEFAULT_STEP_WIDTH = 0.12  # W [m], the paper's
+DEFAULT_CLEARANCE = 0.03  # C [m]
+DEFAULT_DSP_RATIO = 0.2  # T_ds / T [-]
 
 
 def _finite(obj: object, name: str) -> float:
@@ -65,9 +69,9 @@ class GaitParams:
     speed: float  # V [m/s]
     step_length: float  # S [m]
     com_height: float  # z_c [m]
-    step_width: float = 0.12  # W [m]
-    clearance: float = 0.03  # C [m]
-    dsp_ratio: float = 0.2  # T_ds / T [-]
+    step_width: float = DEFAULT_STEP_WIDTH  # W [m]
+    clearance: float = DEFAULT_CLEARANCE  # C [m]
+    dsp_ratio: float = DEFAULT_DSP_RATIO  # T_ds / T [-]
     gravity: float = GRAVITY  # g [m/s^2]
 
     def __post_init__(self) -> None:

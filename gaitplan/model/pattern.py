@@ -25,7 +25,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitplan.exceptions import ParameterError
-from gaitplan.model.params import GRAVITY, FootParams, GaitParams
+from gaitplan.model.params import (
+    DEFAULT_CLEARANCE,
+    DEFAULT_DSP_RATIO,
+    DEFAULT_STEP_WIDTH,
+    GRAVITY,
+    FootParams,
+    GaitParams,
+)
 
 #: Phase codes used in :attr:`StepSamples.phase`.
 DSP_FIRST, SSP, DSP_LAST = 0, 1, 2
@@ -41,9 +48,9 @@ class GaitBatch:
     speed: np.ndarray  # V [m/s], (K, 1)
     step_length: np.ndarray  # S [m], (K, 1)
     com_height: np.ndarray  # z_c [m], (K, 1)
-    step_width: float = 0.12  # W [m]
-    clearance: float = 0.03  # C [m]
-    dsp_ratio: float = 0.2  # T_ds / T [-]
+    step_width: float = DEFAULT_STEP_WIDTH  # W [m]
+    clearance: float = DEFAULT_CLEARANCE  # C [m]
+    dsp_ratio: float = DEFAULT_DSP_RATIO  # T_ds / T [-]
     gravity: float = GRAVITY  # g [m/s^2]
 
     def __post_init__(self) -> None:
@@ -162,6 +169,9 @@ class StepPattern(ABC):
     #: Name used on the command line (``--method``).
     name: str = ""
 
+    #: Whether the pattern uses the foot's ZMP allowance eta (False: its ZMP allowance is 0).
+    uses_eta: bool = True
+
     def __init__(self, gait: GaitParams | GaitBatch, foot: FootParams | None = None):
         self.single = isinstance(gait, GaitParams)
         self.gait = GaitBatch.from_params(gait) if isinstance(gait, GaitParams) else gait
@@ -185,6 +195,11 @@ class StepPattern(ABC):
         """COM and ZMP at times ``t`` (K, N) using the formulas of segments ``seg`` (K, N)."""
 
     # -- provided -----------------------------------------------------------
+    @property
+    def eta(self) -> float:
+        """The ZMP allowance factor the pattern uses [-] (0 for the fixed-ZMP baseline)."""
+        return self.foot.eta if self.uses_eta else 0.0
+
     @property
     def boundaries(self) -> np.ndarray:
         """Segment boundaries, (K, m + 4) for a batch, (m + 4,) for a single gait [s]."""

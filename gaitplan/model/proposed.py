@@ -62,14 +62,6 @@ class ProposedPattern(StepPattern):
 
     name = "proposed"
 
-    #: Whether the pattern uses the foot's eta (False: ZMP fixed at the sole centre).
-    uses_eta: bool = True
-
-    @property
-    def eta(self) -> float:
-        """The ZMP allowance factor the pattern uses [-] (0 for the fixed-ZMP baseline)."""
-        return self.foot.eta if self.uses_eta else 0.0
-
     # -- setup ----------------------------------------------------------------
     def _setup(self) -> None:
         g = self.gait

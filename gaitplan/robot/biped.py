@@ -96,6 +96,10 @@ class Leg:
         knee: Index (0..5) in the chain of the knee, the joint farthest from both ends.
         knee_forward: +1 or -1, the sign of the knee angle that bends the knee
             forward (moves the ankle backwards, -x of the trunk, relative to the thigh).
+        min_length: The shortest hip-to-ankle distance the knee allows [m]: the
+            knee bent forward from the reference configuration as far as its
+            joint limit lets it, at most folded flat (|l_thigh - l_shank| when the
+            limit allows a full fold); docs/model.md, "Kinematics and torques".
     """
 
     name: str
@@ -111,6 +115,7 @@ class Leg:
     knee: int
     knee_forward: float
     sole: np.ndarray | None = None  # [m], sole position in the trunk frame, reference conf.
+    min_length: float = 0.0  # [m]
 
 
 @dataclass(eq=False)
@@ -311,6 +316,12 @@ class Robot:
             q_ref=q_ref,
             footprint=footprint,
         )
+
+    @property
+    def leg_joint_names(self) -> tuple[str, ...]:
+        """The legs' joints in q order (the columns of joint arrays such as q, qd, tau)."""
+        in_legs = {j for leg in self.legs.values() for j in leg.joint_names}
+        return tuple(j for j in self.joint_names if j in in_legs)
 
     def leg(self, name: str | Leg) -> Leg:
         """The leg called ``name`` ("left" or "right"); a :class:`Leg` is returned as is."""
@@ -859,6 +870,38 @@ def _footprint_of_feet(
     return float(size[0]), float(size[1])
 
 
+def _shortest_reach(
+    hip: np.ndarray,
+    knee: np.ndarray,
+    ankle: np.ndarray,
+    axis: np.ndarray,
+    forward: float,
+    bend: float,
+) -> float:
+    """The smallest |hip - ankle| [m] with the knee bent forward by 0 .. ``bend`` [rad].
+
+    The knee turns the ankle about ``axis`` through ``knee`` (all in the trunk
+    frame of the reference configuration); a forward bend b is a rotation by
+    ``forward * b``. With u = knee - hip and v = ankle - knee, |hip - ankle|^2 =
+    A + B cos(theta) + C sin(theta) over the rotation angle theta, minimised in
+    closed form over the allowed arc (a full turn at most).
+    """
+    bend = float(np.clip(np.nan_to_num(bend, nan=0.0, posinf=2 * np.pi), 0.0, 2 * np.pi))
+    u, v = knee - hip, ankle - knee
+    v_par = axis * float(axis @ v)
+    v_perp = v - v_par
+    a = float(u @ u + v @ v + 2.0 * u @ v_par)
+    b = 2.0 * float(u @ v_perp)
+    c = 2.0 * float(u @ np.cross(axis, v)) * forward  # theta = forward * bend
+    phi = np.arctan2(c, b)  # A + R cos(bend - phi), R = hypot(b, c)
+    candidates = [0.0, bend]
+    lowest = (phi + np.pi) % (2 * np.pi)
+    if lowest <= bend:
+        candidates.append(lowest)
+    d2 = min(a + b * np.cos(x) + c * np.sin(x) for x in candidates)
+    return float(np.sqrt(max(d2, 0.0)))
+
+
 def _find_legs(
     model: pin.Model,
     data: pin.Data,
@@ -893,6 +936,11 @@ def _find_legs(
                 f"knee joint {model.names[knee_joint]!r} does not move the ankle forward or "
                 "backward in the reference configuration; cannot tell which way it bends",
             )
+        knee_forward = -1.0 if ankle_motion_x > 0 else 1.0
+        idx_q = model.joints[knee_joint].idx_q
+        lower, upper = model.lowerPositionLimit[idx_q], model.upperPositionLimit[idx_q]
+        bend = upper if knee_forward > 0 else -lower  # from the reference (neutral) angle 0
+        min_length = _shortest_reach(hip, knee, ankle_trunk, axis_trunk, knee_forward, bend)
         legs.append(
             dict(
                 joint_names=tuple(model.names[j] for j in chain),
@@ -905,8 +953,9 @@ def _find_legs(
                 ankle=T_trunk_sole.actInv(ankle_trunk),
                 length=length,
                 knee=knee_i,
-                knee_forward=-1.0 if ankle_motion_x > 0 else 1.0,
+                knee_forward=knee_forward,
                 sole=T_trunk_sole.translation.copy(),
+                min_length=min_length,
                 y=T_trunk_sole.translation[1],
             )
         )

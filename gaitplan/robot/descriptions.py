@@ -205,9 +205,7 @@ class RobotDescription:
         if "foot" not in kwargs:
             kwargs["foot"] = self.foot(robot, FootParams().eta if eta is None else eta)
         if "motors" not in kwargs:
-            leg_joints = {j for leg in robot.legs.values() for j in leg.joint_names}
-            names = tuple(j for j in robot.joint_names if j in leg_joints)
-            kwargs["motors"] = self.joint_motors(names)
+            kwargs["motors"] = self.joint_motors(robot.leg_joint_names)
         return Problem(robot, **kwargs)
 
 

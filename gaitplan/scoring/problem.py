@@ -1,45 +1,51 @@
-"""Evaluation of candidate gaits: pattern -> whole body -> energy -> constraints.
+"""Evaluation of candidate gaits: pattern -> constraints -> whole body -> energy (docs/model.md).
 
 The pipeline reads like the method (paper section III, steps 1-5):
 
-1. the COM/ZMP pattern of one step (proposed, fixed or natural ZMP),
-2. the swing foot and the support-leg load share w(t),
-3. both legs' joint angles, speeds and torques (Pinocchio IK and Jacobians,
-   or the vectorised closed form on the paper's leg),
-4. the energy of the 12 DC motors and the specific resistance J = E / (m g S),
-5. the four constraints GC, SC, FFL, YML with their worst values and times.
+1. the COM/ZMP pattern of one step (proposed, fixed or natural ZMP), the swing
+   foot, the leg force and the support-leg load share w(t)
+   (:class:`~gaitplan.scoring.step.PatternStep`),
+2. the constraints that need only that (``needs="pattern"``; the geometric one
+   prunes the candidates whose legs cannot reach),
+3. both legs' joint angles, speeds and torques, once
+   (:class:`~gaitplan.scoring.step.MotionStep`), then the constraints that need
+   the motion,
+4. the energy of the motors and the specific resistance J = E / (m g S).
 
 :class:`Problem` holds everything that is fixed while S and z_c vary (robot,
-foot and allowable ZMP region, limits, motors, model options);
+foot and allowable ZMP region, limits, motors, model options, constraints).
 :meth:`Problem.score` evaluates a batch of candidates for the optimiser and
 :meth:`Problem.evaluate` one candidate with its sampled trajectories
-(:class:`EvalResult`, savable to .npz and exportable to CSV).
+(:class:`~gaitplan.scoring.results.EvalResult`): the same computation, the
+second keeping what the first throws away.
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import os
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, fields, replace
-from pathlib import Path
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from gaitplan.exceptions import ParameterError, UnreachablePoseError
-from gaitplan.fileio import atomic_write
 from gaitplan.model.forces import com_force, support_share
-from gaitplan.model.methods import METHODS, make_pattern
-from gaitplan.model.params import GRAVITY, FootParams, GaitParams, Limits, MotorParams
+from gaitplan.model.methods import make_pattern
+from gaitplan.model.params import (
+    DEFAULT_CLEARANCE,
+    DEFAULT_DSP_RATIO,
+    GRAVITY,
+    FootParams,
+    GaitParams,
+    Limits,
+    MotorParams,
+)
 from gaitplan.model.pattern import GaitBatch
 from gaitplan.model.swing import swing_foot
 from gaitplan.robot.biped import Robot, load_paper_robot
-from gaitplan.robot.kinematics import leg_extension, leg_motion
-from gaitplan.scoring import constraints as con
+from gaitplan.robot.kinematics import leg_motion
+from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, Constraint, ConstraintResult
 from gaitplan.scoring.energy import (
-    COEFFICIENTS,
     integrate,
     joint_power,
     power_coefficients,
@@ -47,318 +53,20 @@ from gaitplan.scoring.energy import (
     step_energy,
     supply_power,
 )
+from gaitplan.scoring.options import ModelOptions
+from gaitplan.scoring.results import ConstraintSummary, EvalResult, Scores
+from gaitplan.scoring.step import MotionStep, PatternStep
 
-#: The four constraints, in the order of the paper (section II.2).
-CONSTRAINT_NAMES = ("geometry", "zmp", "friction", "yaw")
-FORCE_CONVENTIONS = ("physical", "as_printed")
-KINEMATICS = ("fast", "reference")
-
-
-@dataclass(frozen=True)
-class ModelOptions:
-    """The named choices of MODEL.md (defaults as decided there).
-
-    Attributes:
-        method: Pattern: "proposed", "fixed", "natural1" or "natural2".
-        force_convention: "physical" F = m (xdd, ydd, g) or "as_printed" m (-xdd, -ydd, g).
-        coefficients: Energy coefficients "consistent" or "as_printed" (MODEL.md section 8).
-        regeneration: True: signed energy; False: negative joint power counts as zero.
-        n_samples: Uniform samples per step (phase boundaries are added, twice each).
-        kinematics: "fast" (closed form where the leg allows it) or "reference" (Pinocchio).
-    """
-
-    method: str = "proposed"
-    force_convention: str = "physical"
-    coefficients: str = "consistent"
-    regeneration: bool = True
-    n_samples: int = 64
-    kinematics: str = "fast"
-
-    def __post_init__(self) -> None:
-        choices = {
-            "method": tuple(METHODS),
-            "force_convention": FORCE_CONVENTIONS,
-            "coefficients": COEFFICIENTS,
-            "kinematics": KINEMATICS,
-        }
-        for name, allowed in choices.items():
-            if getattr(self, name) not in allowed:
-                raise ParameterError(name, getattr(self, name), " or ".join(map(repr, allowed)))
-        if not isinstance(self.regeneration, bool):
-            raise ParameterError("regeneration", self.regeneration, "True or False")
-        if int(self.n_samples) != self.n_samples or self.n_samples < 8:
-            raise ParameterError("n_samples", self.n_samples, "an integer >= 8")
+__all__ = ["EvalResult", "ModelOptions", "Problem", "Scores", "evaluate"]
 
 
-@dataclass(frozen=True)
-class Scores:
-    """Scores of K candidates, arrays of shape (K,).
+@dataclass(frozen=True, eq=False)
+class _Scored:
+    """What one pass of the pipeline gives: the scores, the motion and each constraint's result."""
 
-    ``margin`` is each constraint's normalised slack (>= 0 where it holds);
-    ``msr`` and ``energy`` are NaN where the legs cannot reach (GC violated).
-    """
-
-    step_length: np.ndarray  # [m]
-    com_height: np.ndarray  # [m]
-    msr: np.ndarray  # [-]
-    energy: np.ndarray  # [J]
-    feasible: np.ndarray  # bool
-    ok: dict[str, np.ndarray]
-    worst: dict[str, np.ndarray]
-    time: dict[str, np.ndarray]
-    margin: dict[str, np.ndarray]
-
-    @staticmethod
-    def concatenate(parts: Sequence[Scores]) -> Scores:
-        """Join scores of several batches in order."""
-
-        def cat(get):
-            return np.concatenate([get(p) for p in parts])
-
-        def cat_dict(name):
-            return {n: cat(lambda p, n=n: getattr(p, name)[n]) for n in CONSTRAINT_NAMES}
-
-        return Scores(
-            step_length=cat(lambda p: p.step_length),
-            com_height=cat(lambda p: p.com_height),
-            msr=cat(lambda p: p.msr),
-            energy=cat(lambda p: p.energy),
-            feasible=cat(lambda p: p.feasible),
-            ok=cat_dict("ok"),
-            worst=cat_dict("worst"),
-            time=cat_dict("time"),
-            margin=cat_dict("margin"),
-        )
-
-
-@dataclass(frozen=True)
-class ConstraintSummary:
-    """One constraint of one candidate: whether it holds, its worst value and when."""
-
-    ok: bool
-    worst: float  # in the constraint's unit (see gaitplan.scoring.constraints)
-    limit: float
-    time: float  # [s], time of the worst sample
-
-    def as_dict(self) -> dict:
-        return {
-            "ok": bool(self.ok),
-            "worst": json_number(self.worst),
-            "limit": json_number(self.limit),
-            "time": json_number(self.time),
-        }
-
-
-@dataclass(frozen=True)
-class EvalResult:
-    """One evaluated step (left foot supporting, t from -T/2 to T/2; MODEL.md section 1).
-
-    Sample arrays have N rows; a phase boundary appears twice (left and right limits).
-    Joint arrays have 12 columns in the order of ``joint_names``.
-    """
-
-    # the candidate
-    speed: float  # V [m/s]
-    step_length: float  # S [m]
-    com_height: float  # z_c [m]
-    step_width: float  # W [m]
-    clearance: float  # C [m]
-    dsp_ratio: float  # [-]
-    eta: float  # [-]
-    sole_half_length: float  # a [m]
-    sole_half_width: float  # b [m]
-    mass: float  # [kg]
-    gravity: float  # [m/s^2]
-    options: ModelOptions
-    robot_name: str
-    joint_names: tuple[str, ...]
-    # scores
-    msr: float  # J [-]
-    energy_J: float  # E [J]
-    feasible: bool
-    constraints: dict[str, ConstraintSummary]
-    joint_heat: np.ndarray  # (12,) [J]
-    joint_mechanical: np.ndarray  # (12,) [J]
-    joint_viscous: np.ndarray  # (12,) [J]
-    joint_energy: np.ndarray  # (12,) [J]
-    # trajectories
-    t: np.ndarray  # (N,) [s]
-    phase: np.ndarray  # (N,) 0 first DSP, 1 SSP, 2 last DSP
-    com: np.ndarray  # (N, 3) [m]
-    com_vel: np.ndarray  # (N, 3) [m/s]
-    com_acc: np.ndarray  # (N, 3) [m/s^2]
-    zmp: np.ndarray  # (N, 2) [m]
-    left_sole: np.ndarray  # (N, 3) [m]
-    right_sole: np.ndarray  # (N, 3) [m]
-    left_sole_vel: np.ndarray  # (N, 3) [m/s]
-    right_sole_vel: np.ndarray  # (N, 3) [m/s]
-    w_support: np.ndarray  # (N,) share of the force on the support (left) leg [-]
-    force: np.ndarray  # (N, 3) total leg force on the trunk COM [N]
-    q: np.ndarray  # (N, 12) [rad]
-    qd: np.ndarray  # (N, 12) [rad/s]
-    tau: np.ndarray  # (N, 12) [N m]
-    power: np.ndarray  # (N, 12) electrical power per joint [W]
-
-    @property
-    def period(self) -> float:
-        """T = S / V [s]."""
-        return self.step_length / self.speed
-
-    def infeasible_because(self) -> list[str]:
-        """Why the gait is infeasible: the violated constraints, and ``"msr not finite"``
-        when the energy per metre is not a finite number; empty when it is feasible."""
-        why = [name for name, c in self.constraints.items() if not c.ok]
-        if not math.isfinite(self.msr):
-            why.append("msr not finite")
-        return why
-
-    def summary(self) -> dict:
-        """JSON-ready scores and parameters (no trajectories)."""
-        return {
-            "robot": self.robot_name,
-            "speed": self.speed,
-            "step_length": self.step_length,
-            "com_height": self.com_height,
-            "step_time": self.period,
-            "eta": self.eta,
-            "options": asdict(self.options),
-            "msr": json_number(self.msr),
-            "energy_J": json_number(self.energy_J),
-            "feasible": bool(self.feasible),
-            "infeasible_because": self.infeasible_because(),
-            "constraints": {n: c.as_dict() for n, c in self.constraints.items()},
-            "joint_energy_J": {
-                name: {
-                    "total": json_number(self.joint_energy[i]),
-                    "heat": json_number(self.joint_heat[i]),
-                    "mechanical": json_number(self.joint_mechanical[i]),
-                    "viscous": json_number(self.joint_viscous[i]),
-                }
-                for i, name in enumerate(self.joint_names)
-            },
-        }
-
-    # -- files ------------------------------------------------------------
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write a lossless .npz (arrays as they are, the rest as JSON), atomically."""
-        meta = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _ARRAYS}
-        meta["options"] = asdict(self.options)
-        meta["constraints"] = {n: asdict(c) for n, c in self.constraints.items()}
-        meta["joint_names"] = list(self.joint_names)
-        meta["format"] = "gaitplan.EvalResult/1"
-        arrays = {name: getattr(self, name) for name in _ARRAYS}
-        path = Path(path)
-
-        def write(f):
-            np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
-
-        return atomic_write(path, write, binary=True)
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> EvalResult:
-        """Read a file written by :meth:`save`, every member and field checked first.
-
-        Raises:
-            ResultFileError: not such a file, or a member or field is not what it
-                should be (see :mod:`gaitplan.scoring.resultfile`).
-        """
-        from gaitplan.scoring.resultfile import read_result
-
-        return cls(**read_result(path, cls, _ARRAYS))
-
-    def csv_columns(self) -> list[str]:
-        """Column names of :meth:`to_csv`."""
-        cols = ["t", "com_x", "com_y", "com_z", "com_vx", "com_vy", "com_ax", "com_ay"]
-        cols += ["zmp_x", "zmp_y", "left_sole_x", "left_sole_y", "left_sole_z"]
-        cols += ["right_sole_x", "right_sole_y", "right_sole_z", "w_support"]
-        for prefix in ("q", "qd", "tau"):
-            cols += [f"{prefix}_{j}" for j in self.joint_names]
-        return cols
-
-    def csv_table(self) -> np.ndarray:
-        """The sampled step as an (N, columns) array in the order of :meth:`csv_columns`."""
-        return np.column_stack(
-            [
-                self.t,
-                self.com,
-                self.com_vel[:, :2],
-                self.com_acc[:, :2],
-                self.zmp,
-                self.left_sole,
-                self.right_sole,
-                self.w_support,
-                self.q,
-                self.qd,
-                self.tau,
-            ]
-        )
-
-    def to_csv(self, path: str | os.PathLike[str]) -> Path:
-        """Write the sampled step, one row per sample, SI units, atomically.
-
-        Values are written with 17 significant digits (``repr``), so reading the
-        CSV back gives the arrays exactly.
-        """
-        table = self.csv_table()
-        cols = self.csv_columns()
-
-        def write(f):
-            w = csv.writer(f)
-            w.writerow(cols)
-            for row in table:
-                w.writerow([repr(float(v)) for v in row])
-
-        return atomic_write(path, write)
-
-
-#: The array fields of an EvalResult (stored as .npz arrays; the rest goes in its JSON).
-_ARRAYS = (
-    "joint_heat",
-    "joint_mechanical",
-    "joint_viscous",
-    "joint_energy",
-    "t",
-    "phase",
-    "com",
-    "com_vel",
-    "com_acc",
-    "zmp",
-    "left_sole",
-    "right_sole",
-    "left_sole_vel",
-    "right_sole_vel",
-    "w_support",
-    "force",
-    "q",
-    "qd",
-    "tau",
-    "power",
-)
-
-
-def json_number(x: float) -> float | None:
-    """x as a float for JSON, None where it is not finite (JSON has no NaN)."""
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-@dataclass(frozen=True)
-class _Step:
-    """One batch of candidates up to the legs: what Problem.score and evaluate share."""
-
-    gaits: GaitBatch
-    pattern: object
-    smp: object
-    com: np.ndarray
-    com_vel: np.ndarray
-    left: np.ndarray
-    left_vel: np.ndarray
-    right: np.ndarray
-    right_vel: np.ndarray
-    force: np.ndarray
-    w: np.ndarray
-    results: dict
-    reachable: np.ndarray  # indices of the candidates whose legs reach (GC holds)
+    scores: Scores
+    step: MotionStep
+    results: dict[str, ConstraintResult]
 
 
 class Problem:
@@ -376,6 +84,9 @@ class Problem:
         clearance: C [m].
         dsp_ratio: T_ds / T.
         gravity: g [m/s^2].
+        constraints: The constraints a gait must satisfy (default
+            :data:`~gaitplan.scoring.constraints.DEFAULT_CONSTRAINTS`: GC, SC, FFL,
+            YML); names must be unique.
     """
 
     def __init__(
@@ -386,9 +97,10 @@ class Problem:
         motors: MotorParams | Sequence[MotorParams] | None = None,
         options: ModelOptions | None = None,
         step_width: float | None = None,
-        clearance: float = 0.03,
-        dsp_ratio: float = 0.2,
+        clearance: float = DEFAULT_CLEARANCE,
+        dsp_ratio: float = DEFAULT_DSP_RATIO,
         gravity: float = GRAVITY,
+        constraints: Sequence[Constraint] | None = None,
     ):
         self.robot = robot if robot is not None else load_paper_robot()
         self.foot = foot or FootParams()
@@ -403,12 +115,19 @@ class Problem:
         self.clearance = float(clearance)
         self.dsp_ratio = float(dsp_ratio)
         self.gravity = float(gravity)
-        leg_joints = {j for leg in self.robot.legs.values() for j in leg.joint_names}
-        #: The 12 actuated leg joints, in the robot's q order (columns of q, qd, tau).
-        self.joint_names = tuple(j for j in self.robot.joint_names if j in leg_joints)
+        self.constraints = _check_constraints(
+            DEFAULT_CONSTRAINTS if constraints is None else constraints
+        )
+        #: The actuated leg joints, in the robot's q order (columns of q, qd, tau).
+        self.joint_names = self.robot.leg_joint_names
         self.coeffs = power_coefficients(
             self.motors, len(self.joint_names), self.options.coefficients
         )
+
+    @property
+    def constraint_names(self) -> tuple[str, ...]:
+        """The names of :attr:`constraints`, in order (the keys of scores and results)."""
+        return tuple(c.name for c in self.constraints)
 
     def arguments(self) -> dict:
         """The constructor arguments that rebuild this problem."""
@@ -422,6 +141,7 @@ class Problem:
             "clearance": self.clearance,
             "dsp_ratio": self.dsp_ratio,
             "gravity": self.gravity,
+            "constraints": self.constraints,
         }
 
     def replace(self, **changes) -> Problem:
@@ -436,21 +156,37 @@ class Problem:
         """A copy with some model options changed."""
         return self.replace(options=replace(self.options, **changes))
 
+    # -- reach --------------------------------------------------------------
+    def leg_reach(self) -> tuple[float, float]:
+        """(shortest, longest) hip-to-ankle distance [m] both legs reach with the leg margin.
+
+        Longest (1 - m_leg) l, shortest l_min + m_leg l (l the leg's straight
+        length, l_min the shortest reach its knee limit allows), over both legs;
+        docs/model.md, "Constraints" (GC).
+        """
+        m = self.limits.leg_margin
+        legs = self.robot.legs.values()
+        shortest = max(leg.min_length + m * leg.length for leg in legs)
+        longest = (1.0 - m) * min(leg.length for leg in legs)
+        return float(shortest), float(longest)
+
     def com_height_range(self) -> tuple[float, float]:
         """(lowest, highest) z_c [m] at which the legs can stand at all.
 
-        Standing with the COM midway between the feet: below the lowest the hips
-        would be under the ankles, above the highest no leg reaches its sole
-        within (1 - leg_margin) of its length.
+        Standing with the COM midway between the feet, |hip - ankle| of both legs
+        within :meth:`leg_reach`: below the lowest a knee would have to bend
+        beyond its limit (or the hips sink under the ankles), above the highest
+        no leg reaches its sole.
         """
+        shortest, longest = self.leg_reach()
         lo, hi = -math.inf, math.inf
         for leg, side in ((self.robot.legs["left"], 1.0), (self.robot.legs["right"], -1.0)):
             sole = np.array([0.0, side * self.step_width / 2, 0.0])
             d0 = (sole + leg.ankle) - (-self.robot.com_offset + leg.hip)  # at z_c = 0
-            reach = (1.0 - self.limits.leg_margin) * leg.length
             lateral2 = d0[0] ** 2 + d0[1] ** 2
-            top = d0[2] + math.sqrt(reach**2 - lateral2) if lateral2 < reach**2 else -math.inf
-            lo, hi = max(lo, d0[2]), min(hi, top)
+            top = d0[2] + math.sqrt(longest**2 - lateral2) if lateral2 < longest**2 else -math.inf
+            bottom = d0[2] + math.sqrt(max(shortest**2 - lateral2, 0.0))
+            lo, hi = max(lo, bottom), min(hi, top)
         return float(lo), float(hi)
 
     def check_com_height(self, com_height: float) -> None:
@@ -464,7 +200,22 @@ class Problem:
                 f"can stand (leg margin {self.limits.leg_margin:g})",
             )
 
-    # -- batch ----------------------------------------------------------------
+    def reach_margin(self, speed: float, S, z) -> np.ndarray:
+        """The smallest margin of the pruning constraints (GC) of K candidates, no IK needed.
+
+        +inf for every candidate when no constraint prunes.
+        """
+        step = self.pattern_step(self._gaits(speed, S, z))
+        margins = [
+            np.asarray(c.evaluate(step).margin, dtype=float).reshape(len(step))
+            for c in self.constraints
+            if c.prunes
+        ]
+        if not margins:
+            return np.full(len(step), np.inf)
+        return np.minimum.reduce(margins)
+
+    # -- the pipeline ------------------------------------------------------------
     def _gaits(self, speed, S, z) -> GaitBatch:
         S = np.atleast_1d(np.asarray(S, dtype=float))
         z = np.atleast_1d(np.asarray(z, dtype=float))
@@ -479,76 +230,63 @@ class Problem:
             gravity=self.gravity,
         )
 
-    def _geometry(self, gaits: GaitBatch):
-        """Pattern samples and world-frame COM and sole trajectories (K, N, 3)."""
+    def pattern_step(self, gaits: GaitBatch) -> PatternStep:
+        """Pattern, world-frame COM and sole trajectories, leg force and share of K gaits."""
         pattern = make_pattern(self.options.method, gaits, self.foot)
         smp = pattern.sample(self.options.n_samples)
         st = smp.state
         k, n = smp.t.shape
         zc = np.broadcast_to(gaits.com_height, (k, n))
         zeros = np.zeros((k, n))
-        com = np.stack([st.x, st.y, zc], axis=-1)
-        com_vel = np.stack([st.xd, st.yd, zeros], axis=-1)
         sw = swing_foot(gaits, smp.t, smp.phase)
         half_w = np.full((k, n), self.step_width / 2)
-        left = np.stack([zeros, half_w, zeros], axis=-1)
-        left_vel = np.zeros((k, n, 3))
-        right = np.stack([sw.x, -half_w, sw.z], axis=-1)
-        right_vel = np.stack([sw.xd, zeros, sw.zd], axis=-1)
-        return pattern, smp, com, com_vel, left, left_vel, right, right_vel
-
-    def _gc(self, smp, com, left, right) -> con.ConstraintResult:
-        legs = self.robot.legs
-        ext = np.maximum(
-            leg_extension(self.robot, legs["left"], com, left),
-            leg_extension(self.robot, legs["right"], com, right),
+        return PatternStep(
+            problem=self,
+            gaits=gaits,
+            pattern=pattern,
+            samples=smp,
+            com=np.stack([st.x, st.y, zc], axis=-1),
+            com_vel=np.stack([st.xd, st.yd, zeros], axis=-1),
+            left=np.stack([zeros, half_w, zeros], axis=-1),
+            left_vel=np.zeros((k, n, 3)),
+            right=np.stack([sw.x, -half_w, sw.z], axis=-1),
+            right_vel=np.stack([sw.xd, zeros, sw.zd], axis=-1),
+            force=com_force(st, self.robot.mass, self.gravity, self.options.force_convention),
+            share=support_share(pattern, smp),
         )
-        reach = (1.0 - self.limits.leg_margin) * min(leg.length for leg in legs.values())
-        return con.geometry_result(ext, smp.t, reach)
 
-    def geometry_margin(self, speed, S, z) -> np.ndarray:
-        """GC slack (reach - max |hip - ankle|) / reach of K candidates, no IK needed."""
-        gaits = self._gaits(speed, S, z)
-        _, smp, com, _, left, _, right, _ = self._geometry(gaits)
-        gc = self._gc(smp, com, left, right)
-        return (gc.limit - np.asarray(gc.worst)) / gc.limit
+    def motion_step(self, step: PatternStep, candidates: np.ndarray) -> MotionStep:
+        """``step`` with both legs' motion for the ``candidates`` (indices) whose legs reach.
 
-    def _step(self, speed, S, z) -> _Step:
-        """Pattern, world trajectories, leg forces and the four constraints of K candidates."""
-        gaits = self._gaits(speed, S, z)
-        pattern, smp, com, com_vel, left, left_vel, right, right_vel = self._geometry(gaits)
-        results = {"geometry": self._gc(smp, com, left, right)}
-        force = com_force(smp.state, self.robot.mass, self.gravity, self.options.force_convention)
-        w = support_share(pattern, smp)
-        results["zmp"] = con.zmp_stability(smp, pattern, self.foot)
-        results["friction"] = con.friction(smp, pattern, self.limits)
-        results["yaw"] = con.yaw_moment(
-            smp, pattern, self.robot.mass, self.limits, self.options.force_convention, w
-        )
-        reach = np.asarray(results["geometry"].ok, dtype=bool).reshape(len(gaits))
-        return _Step(gaits, pattern, smp, com, com_vel, left, left_vel, right, right_vel, force, w,
-                     results, np.flatnonzero(reach))  # fmt: skip
-
-    def _energies(self, step: _Step, idx: np.ndarray) -> np.ndarray:
-        """Energy of one step [J] of the candidates ``idx``; NaN where the IK fails."""
-        try:
-            power = sum(
-                supply_power(m.tau, m.qd, self.coeffs.take(cols), self.options.regeneration)
-                for _, cols, m in self._leg_motions(step, idx)
-            )
-        except UnreachablePoseError:
-            if idx.size == 1:
-                return np.array([np.nan])
-            return np.concatenate([self._energies(step, idx[i : i + 1]) for i in range(idx.size)])
-        return integrate(power, step.smp.t[idx])
-
-    def _leg_motions(self, step: _Step, idx: np.ndarray | None = None):
-        """(leg, its columns among joint_names, LegMotion) for candidates ``idx``.
-
-        By default, every candidate whose legs reach (GC holds).
+        A candidate whose kinematics fails (:class:`UnreachablePoseError`) gets no
+        motion; the others' rows are solved in one batch.
         """
-        idx = step.reachable if idx is None else idx
-        w = step.w[idx, :, None]
+        k, n = step.t.shape
+        q, qd, tau = (np.full((k, n, len(self.joint_names)), np.nan) for _ in range(3))
+        has_motion = np.zeros(k, dtype=bool)
+        pending = [np.asarray(candidates, dtype=int)]
+        while pending:
+            idx = pending.pop()
+            if idx.size == 0:
+                continue
+            try:
+                motions = list(self._leg_motions(step, idx))
+            except UnreachablePoseError:
+                if idx.size > 1:  # find the failing candidates by halving the batch
+                    pending += [idx[: idx.size // 2], idx[idx.size // 2 :]]
+                continue
+            rows = idx[:, None]
+            for cols, m in motions:
+                q[rows, :, cols], qd[rows, :, cols], tau[rows, :, cols] = (
+                    np.swapaxes(a, 1, 2) for a in (m.q, m.qd, m.tau)
+                )
+            has_motion[idx] = True
+        fields = {name: getattr(step, name) for name in PatternStep.__dataclass_fields__}
+        return MotionStep(**fields, has_motion=has_motion, q=q, qd=qd, tau=tau)
+
+    def _leg_motions(self, step: PatternStep, idx: np.ndarray):
+        """(columns among joint_names, LegMotion) of each leg for the candidates ``idx``."""
+        w = step.share[idx, :, None]
         for leg, sole, sole_vel, share in (
             (self.robot.legs["left"], step.left, step.left_vel, w),
             (self.robot.legs["right"], step.right, step.right_vel, 1.0 - w),
@@ -562,46 +300,74 @@ class Problem:
                 sole_vel[idx],
                 share * step.force[idx],
                 method=self.options.kinematics,
-                t=step.smp.t[idx],
+                t=step.t[idx],
             )
-            cols = [self.joint_names.index(j) for j in leg.joint_names]
-            yield leg, cols, motion
+            yield [self.joint_names.index(j) for j in leg.joint_names], motion
+
+    def _run(self, gaits: GaitBatch) -> _Scored:
+        """The pipeline on K gaits: pattern constraints, kinematics once, motion constraints."""
+        step = self.pattern_step(gaits)
+        k = len(gaits)
+        results = {c.name: c.evaluate(step) for c in self.constraints if c.needs == "pattern"}
+        pruning = [c.name for c in self.constraints if c.prunes]
+        reach = np.ones(k, dtype=bool)
+        for name in pruning:
+            reach &= np.asarray(results[name].ok, dtype=bool).reshape(k)
+        motion = self.motion_step(step, np.flatnonzero(reach))
+        failed = reach & ~motion.has_motion
+        if failed.any() and pruning:  # no motion although the legs reach: that constraint fails
+            r = results[pruning[0]]
+            results[pruning[0]] = replace(
+                r,
+                ok=np.asarray(r.ok, dtype=bool) & ~failed,
+                margin=np.where(failed, np.minimum(r.margin, 0.0), r.margin),
+            )
+        for c in self.constraints:
+            if c.needs == "motion":
+                r = c.evaluate(motion)
+                none = ~motion.has_motion  # not judged: there is no motion
+                results[c.name] = replace(
+                    r,
+                    ok=np.asarray(r.ok, dtype=bool) | none,
+                    worst=np.where(none, np.nan, r.worst),
+                    time=np.where(none, np.nan, r.time),
+                    margin=np.where(none, np.nan, r.margin),
+                )
+        energy = integrate(
+            supply_power(motion.tau, motion.qd, self.coeffs, self.options.regeneration), step.t
+        )
+        S = gaits.step_length[:, 0]
+        msr = specific_resistance(energy, self.robot.mass, self.gravity, S)
+        names = self.constraint_names
+        ok = {n: np.asarray(results[n].ok, dtype=bool).reshape(k) for n in names}
+        scores = Scores(
+            step_length=S.copy(),
+            com_height=gaits.com_height[:, 0].copy(),
+            msr=msr,
+            energy=energy,
+            # A candidate whose MSR is not finite (e.g. S so small that T underflows) has no
+            # meaningful energy: it is infeasible, whatever the constraints say.
+            feasible=np.logical_and.reduce([motion.has_motion, *ok.values()]) & np.isfinite(msr),
+            ok=ok,
+            worst={n: np.asarray(results[n].worst, dtype=float).reshape(k) for n in names},
+            time={n: np.asarray(results[n].time, dtype=float).reshape(k) for n in names},
+            margin={n: np.asarray(results[n].margin, dtype=float).reshape(k) for n in names},
+        )
+        return _Scored(scores, motion, {n: results[n] for n in names})
 
     def score(self, speed: float, S, z) -> Scores:
         """Score K candidates (S[k], z[k]) at one speed; arrays (K,)."""
-        step = self._step(speed, S, z)
-        k = len(step.gaits)
-        e_total = np.full(k, np.nan)
-        if step.reachable.size:
-            e_total[step.reachable] = self._energies(step, step.reachable)
-        msr = specific_resistance(
-            e_total, self.robot.mass, self.gravity, step.gaits.step_length[:, 0]
-        )
-        results = step.results
-        ok = {n: np.asarray(r.ok, dtype=bool).reshape(k) for n, r in results.items()}
-        # A pose the IK cannot reach although GC holds (e.g. a knee folded flat) is a
-        # geometric failure too.
-        ok["geometry"] = ok["geometry"] & np.isfinite(e_total)
-        worst = {n: np.asarray(r.worst, dtype=float).reshape(k) for n, r in results.items()}
-        time = {n: np.asarray(r.time, dtype=float).reshape(k) for n, r in results.items()}
-        margin = {n: _margin(n, results[n], self.foot) for n in CONSTRAINT_NAMES}
-        # A candidate whose MSR is not finite (e.g. S so small that T underflows) has no
-        # meaningful energy: it is infeasible, whatever the constraints say.
-        feasible = np.logical_and.reduce([ok[n] for n in CONSTRAINT_NAMES]) & np.isfinite(msr)
-        return Scores(
-            step_length=step.gaits.step_length[:, 0].copy(),
-            com_height=step.gaits.com_height[:, 0].copy(),
-            msr=msr,
-            energy=e_total,
-            feasible=feasible,
-            ok=ok,
-            worst=worst,
-            time=time,
-            margin=margin,
-        )
+        return self._run(self._gaits(speed, S, z)).scores
 
     def evaluate(self, speed: float, step_length: float, com_height: float) -> EvalResult:
-        """One candidate with its sampled trajectories and per-joint energies."""
+        """One candidate with its sampled trajectories and per-joint energies.
+
+        The same computation as :meth:`score` with K = 1, keeping the
+        trajectories; a candidate that violates a constraint is returned (not
+        raised) with ``feasible`` False and the reasons in
+        :meth:`EvalResult.infeasible_because` (no motion, NaN energy, when the
+        legs cannot reach).
+        """
         gait = GaitParams(
             speed,
             step_length,
@@ -611,30 +377,23 @@ class Problem:
             self.dsp_ratio,
             self.gravity,
         )
-        step = self._step(gait.speed, gait.step_length, gait.com_height)
-        smp, results = step.smp, step.results
-        n, nj = smp.t.shape[1], len(self.joint_names)
-        q, qd, tau = (np.full((1, n, nj), np.nan) for _ in range(3))
-        if step.reachable.size:
-            for _, cols, m in self._leg_motions(step):
-                q[..., cols], qd[..., cols], tau[..., cols] = m.q, m.qd, m.tau
-        energy = step_energy(smp.t, tau, qd, self.coeffs, self.options.regeneration)
-        e_total = energy.total.sum(axis=-1)
-        msr = specific_resistance(e_total, self.robot.mass, self.gravity, gait.step_length)
-        st = smp.state
+        run = self._run(GaitBatch.from_params(gait))
+        step, sc = run.step, run.scores
+        st = step.state
+        energy = step_energy(step.t, step.tau, step.qd, self.coeffs, self.options.regeneration)
         cons = {
-            n: ConstraintSummary(
-                ok=bool(np.asarray(results[n].ok).reshape(-1)[0]),
-                worst=float(np.asarray(results[n].worst).reshape(-1)[0]),
-                limit=float(results[n].limit),
-                time=float(np.asarray(results[n].time).reshape(-1)[0]),
+            c.name: ConstraintSummary(
+                ok=bool(sc.ok[c.name][0]),
+                worst=float(sc.worst[c.name][0]),
+                limit=float(run.results[c.name].limit),
+                time=float(sc.time[c.name][0]),
+                margin=float(sc.margin[c.name][0]),
+                symbol=c.symbol,
+                unit=c.unit,
             )
-            for n in CONSTRAINT_NAMES
+            for c in self.constraints
         }
-        reach = cons["geometry"].ok
         acc = np.stack([st.xdd[0], st.ydd[0], np.zeros_like(st.xdd[0])], axis=-1)
-        power = sum(p[0] for p in joint_power(tau, qd, self.coeffs))
-        eta = 0.0 if self.options.method == "fixed" else self.foot.eta
         return EvalResult(
             speed=gait.speed,
             step_length=gait.step_length,
@@ -642,7 +401,7 @@ class Problem:
             step_width=gait.step_width,
             clearance=gait.clearance,
             dsp_ratio=gait.dsp_ratio,
-            eta=eta,
+            eta=float(step.pattern.eta),
             sole_half_length=self.foot.half_length,
             sole_half_width=self.foot.half_width,
             mass=float(self.robot.mass),
@@ -650,16 +409,16 @@ class Problem:
             options=self.options,
             robot_name=self.robot.model.name,
             joint_names=self.joint_names,
-            msr=float(msr[0]) if reach else math.nan,
-            energy_J=float(e_total[0]) if reach else math.nan,
-            feasible=all(c.ok for c in cons.values()) and bool(np.isfinite(msr[0])),
+            msr=float(sc.msr[0]),
+            energy_J=float(sc.energy[0]),
+            feasible=bool(sc.feasible[0]),
             constraints=cons,
             joint_heat=energy.heat[0],
             joint_mechanical=energy.mechanical[0],
             joint_viscous=energy.viscous[0],
             joint_energy=energy.total[0],
-            t=smp.t[0],
-            phase=smp.phase[0],
+            t=step.t[0],
+            phase=step.phase[0],
             com=step.com[0],
             com_vel=step.com_vel[0],
             com_acc=acc,
@@ -668,21 +427,26 @@ class Problem:
             right_sole=step.right[0],
             left_sole_vel=step.left_vel[0],
             right_sole_vel=step.right_vel[0],
-            w_support=step.w[0],
+            w_support=step.share[0],
             force=step.force[0],
-            q=q[0],
-            qd=qd[0],
-            tau=tau[0],
-            power=power,
+            q=step.q[0],
+            qd=step.qd[0],
+            tau=step.tau[0],
+            power=sum(p[0] for p in joint_power(step.tau, step.qd, self.coeffs)),
         )
 
 
-def _margin(name: str, res: con.ConstraintResult, foot: FootParams) -> np.ndarray:
-    """Normalised slack of a constraint, >= 0 where it holds."""
-    worst = np.asarray(res.worst, dtype=float).reshape(-1)
-    if name == "zmp":  # worst is a signed distance outside the region [m], limit 0
-        return (res.limit - worst) / foot.half_length
-    return (res.limit - worst) / res.limit
+def _check_constraints(constraints: Sequence[Constraint]) -> tuple[Constraint, ...]:
+    """The constraints as a tuple, each a :class:`Constraint`, names unique."""
+    out = tuple(constraints)
+    for c in out:
+        if not isinstance(c, Constraint):
+            raise ParameterError("constraints", c, "Constraint objects")
+    names = [c.name for c in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ParameterError("constraints", dup, "constraints with unique names")
+    return out
 
 
 def evaluate(

@@ -1,17 +1,17 @@
-"""The optimisation over step length S and COM height z_c (MODEL.md section 10).
+"""The optimisation over step length S and COM height z_c (docs/model.md, "Optimisation").
 
 For one speed V: minimise the mechanical specific resistance J(S, z_c) subject
-to the geometric (GC), ZMP stability (SC), friction (FFL) and yaw moment (YML)
-constraints, within bounds on S and z_c.
+to the problem's constraints (by default GC, SC, FFL and YML), within bounds
+on S and z_c.
 
 Method:
 1. A coarse grid over the bounds finds the basin and gives the feasibility/MSR
    map (the paper's Fig. 5). All grid points are scored in batched calls.
 2. From the best feasible grid points, SLSQP (scipy.optimize) refines the
    optimum with the constraint margins as inequality constraints. The
-   geometric constraint is the one that makes the legs unable to reach, where
-   no torque exists; the objective is therefore evaluated at S clipped to the
-   reach S_max(z_c) (found from the geometry alone, no inverse kinematics)
+   pruning constraints (GC) are the ones beyond which the legs cannot reach
+   and no torque exists; the objective is therefore evaluated at S clipped to
+   the reach S_max(z_c) (found from the pattern alone, no inverse kinematics)
    plus a linear penalty beyond it, so that it is finite and continuous
    everywhere SLSQP may probe.
 3. A polishing pattern search on a 1 mm -> 0.1 mm stencil makes sure that no
@@ -30,7 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitplan.exceptions import ParameterError
-from gaitplan.scoring.problem import CONSTRAINT_NAMES, EvalResult, Problem, Scores, json_number
+from gaitplan.scoring.constraints import Constraint
+from gaitplan.scoring.problem import EvalResult, Problem, Scores
+from gaitplan.scoring.results import json_number
 
 
 @dataclass(frozen=True)
@@ -53,7 +55,9 @@ class FeasibilityMap:
     """Scores of a grid over (S, z_c): arrays (n_z, n_S), the paper's Fig. 5.
 
     ``msr`` is NaN where the legs cannot reach (GC violated: no torque exists).
-    ``ok`` maps each constraint name to where it holds.
+    ``ok`` maps each constraint name, in the problem's order, to where it holds;
+    ``constraints`` are those constraints (for their symbols and colours; empty
+    when the map was rebuilt from its data alone).
     """
 
     speed: float  # [m/s]
@@ -62,10 +66,11 @@ class FeasibilityMap:
     msr: np.ndarray  # (n_z, n_S) [-]
     feasible: np.ndarray  # (n_z, n_S) bool
     ok: dict[str, np.ndarray]  # name -> (n_z, n_S) bool
+    constraints: tuple[Constraint, ...] = ()
 
     def cut_by(self) -> np.ndarray:
-        """Per grid point, the index in CONSTRAINT_NAMES of the first one violated (-1: none)."""
-        stack = np.stack([~self.ok[n] for n in CONSTRAINT_NAMES])
+        """Per grid point, the index in ``ok`` (its order) of the first one violated (-1: none)."""
+        stack = np.stack([~v for v in self.ok.values()])
         first = np.argmax(stack, axis=0)
         return np.where(stack.any(axis=0), first, -1)
 
@@ -175,7 +180,8 @@ def feasibility_map(
         com_height=z_axis,
         msr=scores.msr.reshape(shape),
         feasible=scores.feasible.reshape(shape),
-        ok={n: scores.ok[n].reshape(shape) for n in CONSTRAINT_NAMES},
+        ok={n: v.reshape(shape) for n, v in scores.ok.items()},
+        constraints=problem.constraints,
     )
 
 
@@ -237,7 +243,7 @@ def optimize(
         x0 = (grid.step_length[i_s], grid.com_height[iz])
         x = _refine(obj, x0, bounds, reach)
         x = _polish(obj, x, bounds)
-        if obj.problem.geometry_margin(speed, np.array([x[0]]), np.array([x[1]]))[0] < 1e-3:
+        if obj.problem.reach_margin(speed, np.array([x[0]]), np.array([x[1]]))[0] < 1e-3:
             x = _polish(obj, _follow_reach(obj, x, bounds, reach), bounds, h0=1e-4)
         m = _feasible_msr(obj, *x)
         if math.isfinite(m) and (best is None or m < best[2]):
@@ -284,7 +290,7 @@ def _last_reaching(margin, lo: np.ndarray, hi: np.ndarray, n: int = 17, passes: 
 
 
 class _Reach:
-    """Where the legs reach (GC), from the geometry alone (no inverse kinematics).
+    """Where the legs reach (the pruning constraints, GC), from the pattern alone (no IK).
 
     ``z_top`` is the largest z_c at which the shortest step S_min reaches, and
     ``s_max(z)`` the largest S that reaches at z_c <= z_top: both by batched
@@ -293,7 +299,7 @@ class _Reach:
 
     def __init__(self, obj: _Objective, bounds: Bounds, n_z: int = 25):
         (s_lo, s_hi), (z_lo, z_hi) = bounds.step_length, bounds.com_height
-        gm = obj.problem.geometry_margin
+        gm = obj.problem.reach_margin
         V = obj.speed
 
         def z_margin(z):
@@ -338,7 +344,7 @@ class _Reach:
 
         def margin(S):
             zz = np.broadcast_to(z[:, None], S.shape)
-            return obj.problem.geometry_margin(obj.speed, S.ravel(), zz.ravel()).reshape(S.shape)
+            return obj.problem.reach_margin(obj.speed, S.ravel(), zz.ravel()).reshape(S.shape)
 
         lo = np.clip(guess - 5e-3, s_lo, s_hi)
         hi = np.clip(guess + 5e-3, s_lo, s_hi)
@@ -374,18 +380,20 @@ def _refine(
     """SLSQP from a feasible grid point; returns x0 if it does not find better.
 
     Beyond the reach the objective is J at the nearest reachable point plus a
-    linear penalty, so that it stays finite and continuous; GC itself is the
-    smooth geometric margin at the point. A point and its two finite-difference
-    neighbours are scored in one batched call.
+    linear penalty, so that it stays finite and continuous; the pruning
+    constraints (GC) are judged at the point itself (their margin is smooth and
+    needs no IK), the others at its projection. A point and its two
+    finite-difference neighbours are scored in one batched call.
     """
     (s_lo, s_hi), (z_lo, z_hi) = bounds.step_length, bounds.com_height
     scale = np.array([s_hi - s_lo, z_hi - z_lo])
     lo = np.array([s_lo, z_lo])
     h = 1e-6
+    pruning = [c.name for c in obj.problem.constraints if c.prunes]
     cache: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
 
     def values(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(f, g) at u, u + h e_S, u + h e_z: objective (3,) and margins (3, 4)."""
+        """(f, g) at u, u + h e_S, u + h e_z: objective (3,) and margins (3, n_constraints)."""
         key = (float(u[0]), float(u[1]))
         if key not in cache:
             pts = np.clip(u + np.array([[0.0, 0.0], [h, 0.0], [0.0, h]]), 0.0, 1.0)
@@ -397,14 +405,14 @@ def _refine(
             f = np.where(np.isfinite(sc.msr), sc.msr, 1e3) + 10.0 * outside
             # + 1e-8: the verdicts' round-off tolerance; the proposed ZMP sits exactly on
             # the AZR edge (margin 0 up to round-off), which must not read as violated.
-            other = [sc.margin[n] + 1e-8 for n in CONSTRAINT_NAMES if n != "geometry"]
-            # GC at the point itself (smooth, from the geometry alone), not at its projection;
-            # where nothing was projected the score already holds it.
+            other = [sc.margin[n] + 1e-8 for n in sc.margin if n not in pruning]
+            # The pruning constraints at the point itself (smooth, from the pattern alone), not
+            # at its projection; where nothing was projected the score already holds them.
             moved = (S_p != x[:, 0]) | (z_p != x[:, 1])
-            gc = sc.margin["geometry"].copy()
-            if moved.any():
-                gc[moved] = obj.problem.geometry_margin(obj.speed, x[moved, 0], x[moved, 1])
-            g = np.column_stack([gc, *other])
+            held = [np.minimum.reduce([sc.margin[n] for n in pruning])] if pruning else []
+            if held and moved.any():
+                held[0][moved] = obj.problem.reach_margin(obj.speed, x[moved, 0], x[moved, 1])
+            g = np.column_stack([*held, *other])
             if len(cache) > 512:
                 cache.clear()
             cache[key] = (f, g)
@@ -494,7 +502,7 @@ def _binding(
             blocked.append("z_c_lower")
         if out_hi_z[i]:
             blocked.append("z_c_upper")
-        blocked += [n for n in CONSTRAINT_NAMES if not s.ok[n][i]]
+        blocked += [n for n, ok in s.ok.items() if not ok[i]]
         if not blocked:
             continue
         m = s.msr[i]
@@ -502,7 +510,9 @@ def _binding(
         # because the legs cannot reach, which only happens past GC).
         if (not math.isfinite(m)) or m < msr:
             names.update(blocked)
-    return tuple(sorted(names, key=_BINDING_ORDER.index))
+    order = [*s.ok, *_BOUND_NAMES]
+    return tuple(sorted(names, key=order.index))
 
 
-_BINDING_ORDER = [*CONSTRAINT_NAMES, "S_lower", "S_upper", "z_c_lower", "z_c_upper"]
+#: How the bounds of the search box appear in the binding report.
+_BOUND_NAMES = ("S_lower", "S_upper", "z_c_lower", "z_c_upper")

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from gaitplan.fileio import atomic_write, write_text_atomic
-from gaitplan.scoring.problem import CONSTRAINT_NAMES, Problem
+from gaitplan.scoring.constraints import CONSTRAINT_NAMES
+from gaitplan.scoring.problem import Problem
 from gaitplan.search.main_job import settings
 from gaitplan.studies.attribution import (
     difference_contributions,

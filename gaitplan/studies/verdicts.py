@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitplan.scoring.problem import CONSTRAINT_NAMES
+from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.studies.records import Fig5Study, OptimumRecord, ReadingStudy
 
 #: Verdict values.

@@ -12,15 +12,29 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitplan.scoring.problem import CONSTRAINT_NAMES
+from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, Constraint
 from gaitplan.search.optimizer import FeasibilityMap, Optimum
 
-_CUT_COLOURS = {
-    "geometry": "#c9c9c9",
-    "zmp": "#f4a582",
-    "friction": "#92c5de",
-    "yaw": "#b2abd2",
-}
+#: Colours of the constraints that set none, by their position in the map.
+_PALETTE = ("#c9c9c9", "#f4a582", "#92c5de", "#b2abd2", "#a6dba0", "#fdb863", "#d9d9d9", "#e7d4e8")
+
+
+def cut_styles(grid: FeasibilityMap) -> list[tuple[str, str]]:
+    """(legend label, colour) of each constraint of ``grid``, in the order of ``grid.ok``.
+
+    The label is "cut by <name> (<symbol>)"; the colour is the constraint's own, else a
+    palette colour by position. A map without its constraints (rebuilt from its data)
+    takes the symbols and colours of the default constraints of the same names.
+    """
+    known: dict[str, Constraint] = {c.name: c for c in DEFAULT_CONSTRAINTS}
+    known.update({c.name: c for c in grid.constraints})
+    styles = []
+    for i, name in enumerate(grid.ok):
+        c = known.get(name)
+        label = f"cut by {c.label}" if c is not None else f"cut by {name}"
+        colour = c.colour if c is not None and c.colour else _PALETTE[i % len(_PALETTE)]
+        styles.append((label, colour))
+    return styles
 
 
 def _pyplot():
@@ -145,7 +159,8 @@ def feasibility_figure(
     cut_codes = grid.cut_by()
     cut = cut_codes.astype(float)
     cut[cut < 0] = np.nan
-    cmap = ListedColormap([_CUT_COLOURS[n] for n in CONSTRAINT_NAMES])
+    styles = cut_styles(grid)
+    cmap = ListedColormap([colour for _, colour in styles])
     extent = (S[0], S[-1], Z[0], Z[-1])
     ax.imshow(
         cut,
@@ -154,7 +169,7 @@ def feasibility_figure(
         aspect="auto",
         cmap=cmap,
         vmin=-0.5,
-        vmax=len(CONSTRAINT_NAMES) - 0.5,
+        vmax=len(styles) - 0.5,
         interpolation="nearest",
     )
     feas_msr = np.where(grid.feasible, grid.msr, np.nan)
@@ -167,8 +182,8 @@ def feasibility_figure(
             fig.colorbar(cs, ax=ax, label="MSR J [-] (contours, feasible region)")
     # Only the cuts that occur on this map, and the optimum, in the legend.
     handles = [
-        Patch(color=_CUT_COLOURS[n], label=f"cut by {n}")
-        for k, n in enumerate(CONSTRAINT_NAMES)
+        Patch(color=colour, label=label)
+        for k, (label, colour) in enumerate(styles)
         if np.any(cut_codes == k)
     ]
     if optimum is not None and optimum.feasible:

@@ -1,0 +1,50 @@
+"""The model's named options (docs/model.md, "Options")."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.forces import FORCE_CONVENTIONS
+from gaitplan.model.methods import METHODS
+from gaitplan.scoring.energy import COEFFICIENTS
+
+#: Choices of ``ModelOptions.kinematics``.
+KINEMATICS = ("fast", "reference")
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """The named choices of the model (docs/model.md, "Options"; defaults as decided there).
+
+    Attributes:
+        method: Pattern: "proposed", "fixed", "natural1" or "natural2".
+        force_convention: "physical" F = m (xdd, ydd, g) or "as_printed" m (-xdd, -ydd, g).
+        coefficients: Energy coefficients "consistent" or "as_printed"
+            (docs/model.md, "Energy and MSR").
+        regeneration: True: signed energy; False: negative joint power counts as zero.
+        n_samples: Uniform samples per step (phase boundaries are added, twice each).
+        kinematics: "fast" (closed form where the leg allows it) or "reference" (Pinocchio).
+    """
+
+    method: str = "proposed"
+    force_convention: str = "physical"
+    coefficients: str = "consistent"
+    regeneration: bool = True
+    n_samples: int = 64
+    kinematics: str = "fast"
+
+    def __post_init__(self) -> None:
+        choices = {
+            "method": tuple(METHODS),
+            "force_convention": FORCE_CONVENTIONS,
+            "coefficients": COEFFICIENTS,
+            "kinematics": KINEMATICS,
+        }
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ParameterError(name, getattr(self, name), " or ".join(map(repr, allowed)))
+        if not isinstance(self.regeneration, bool):
+            raise ParameterError("regeneration", self.regeneration, "True or False")
+        if int(self.n_samples) != self.n_samples or self.n_samples < 8:
+            raise ParameterError("n_samples", self.n_samples, "an integer >= 8")
