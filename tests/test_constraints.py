@@ -1,4 +1,4 @@
-"""Constraints on a sampled step: SC, FFL, YML and the GC result shape (MODEL.md sections 7, 9)."""
+"""Constraints: SC, FFL, YML on a sampled step, and the constraint interface (docs/model.md)."""
 
 from __future__ import annotations
 
@@ -10,15 +10,24 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
+from gaitplan.exceptions import ParameterError
 from gaitplan.model.azr import zmp_distance
 from gaitplan.model.forces import com_force
 from gaitplan.model.params import FootParams, GaitParams, Limits
 from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, SSP, COMState, GaitBatch, StepSamples
 from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
-from gaitplan.scoring.constraints import ConstraintResult, worst_over_step
+from gaitplan.scoring.constraints import (
+    CONSTRAINT_NAMES,
+    DEFAULT_CONSTRAINTS,
+    Constraint,
+    ConstraintResult,
+    worst_over_step,
+)
 from gaitplan.scoring.constraints.friction import friction
 from gaitplan.scoring.constraints.yaw import yaw_moment, yaw_moment_values
 from gaitplan.scoring.constraints.zmp import zmp_stability
+from gaitplan.scoring.problem import Problem
+from gaitplan.search.optimizer import optimize
 
 G = 9.81
 GAIT = GaitParams(0.4, 0.3, 0.5)
@@ -221,3 +230,159 @@ def test_constraint_result_is_frozen():
     assert isinstance(res, ConstraintResult)
     with pytest.raises(dataclasses.FrozenInstanceError):
         res.ok = False  # type: ignore[misc]
+
+
+# -- the constraint interface ---------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class ComHeight(Constraint):
+    """A toy constraint: COM height <= 0.8 m."""
+
+    name: str = "com_height"
+    symbol: str = "CH"
+    unit: str = "m"
+    limit: float | None = 0.8
+
+    def evaluate(self, step):
+        return self.judge(step, step.com[..., 2])
+
+
+@dataclasses.dataclass(frozen=True)
+class PeakTorque(Constraint):
+    """A toy constraint on the motion: max |tau| over the joints and the step."""
+
+    name: str = "peak_torque"
+    symbol: str = "TQ"
+    unit: str = "N m"
+    limit: float | None = 150.0
+    needs: str = "motion"
+
+    def evaluate(self, step):
+        return self.judge(step, np.abs(step.tau).max(axis=-1))
+
+
+@pytest.fixture(scope="module")
+def paper_problem(paper_robot):
+    return Problem(paper_robot)
+
+
+def test_the_registry_is_one_list_of_named_constraints(paper_problem):
+    """The default problem holds the registry's constraints, in the paper's order, each with
+    its own name, MODEL symbol, unit and needs; the scores and results use those names."""
+    assert paper_problem.constraints == DEFAULT_CONSTRAINTS
+    assert [c.symbol for c in DEFAULT_CONSTRAINTS] == ["GC", "SC", "FFL", "YML"]
+    assert [c.name for c in DEFAULT_CONSTRAINTS] == list(CONSTRAINT_NAMES)
+    assert all(c.unit and c.needs == "pattern" for c in DEFAULT_CONSTRAINTS)
+    s = paper_problem.score(0.4, [0.3], [0.65])
+    assert list(s.ok) == list(s.worst) == list(s.margin) == list(CONSTRAINT_NAMES)
+    r = paper_problem.evaluate(0.4, 0.3, 0.65)
+    assert [c.symbol for c in r.constraints.values()] == ["GC", "SC", "FFL", "YML"]
+
+
+def test_a_new_constraint_binds_in_the_report_and_shows_in_the_legend(paper_robot):
+    """A toy constraint z_c <= 0.8 m, added in a few lines, cuts the paper's optimum (z_c*
+    ~0.843 m, GC binding): optimize reports it binding at z_c* = 0.8 m, the map shows it
+    cutting exactly the rows above 0.8 m, and the plot's legend names it with its symbol."""
+    from gaitplan.viz.plots import feasibility_figure
+
+    problem = Problem(paper_robot, constraints=[*DEFAULT_CONSTRAINTS, ComHeight()])
+    opt = optimize(problem, 0.4, grid_shape=(12, 13))  # a grid row at z_c = 0.808 m
+    assert opt.feasible and "com_height" in opt.binding
+    assert 0.8 - 1e-4 <= opt.com_height <= 0.8 + 1e-9
+    grid = opt.grid
+    below = grid.com_height <= 0.8
+    np.testing.assert_array_equal(
+        grid.ok["com_height"], np.broadcast_to(below[:, None], grid.msr.shape)
+    )
+    cut = grid.cut_by()
+    assert (cut[~below] == list(grid.ok).index("com_height")).any()
+    fig = feasibility_figure(opt.grid, opt)
+    try:
+        labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    assert "cut by com_height (CH)" in labels
+    assert "cut by geometry (GC)" in labels and len(labels) == 5
+
+
+def test_a_motion_constraint_sees_the_joint_torques(paper_robot):
+    """A constraint with needs="motion" gets q, qd, tau: its worst is max |tau| of the
+    evaluated step's torques; where the legs cannot reach it is not judged (NaN, ok), and where
+    it is violated the gait is infeasible."""
+    problem = Problem(paper_robot, constraints=[*DEFAULT_CONSTRAINTS, PeakTorque()])
+    S = np.array([0.3, 0.3, 0.5, 1.2])
+    z = np.array([0.8, 0.45, 0.6, 0.84])
+    s = problem.score(0.6, S, z)
+    for k in range(len(S)):
+        r = problem.evaluate(0.6, S[k], z[k])
+        if r.constraints["geometry"].ok:
+            peak = np.abs(r.tau).max()
+            assert s.worst["peak_torque"][k] == pytest.approx(peak, rel=1e-12)
+            assert bool(s.ok["peak_torque"][k]) == (peak <= 150.0)
+        else:
+            assert np.isnan(s.worst["peak_torque"][k]) and s.ok["peak_torque"][k]
+        assert bool(s.feasible[k]) == all(c.ok for c in r.constraints.values())
+    assert not s.ok["peak_torque"].all() and s.ok["peak_torque"].any()
+
+
+def test_the_kinematics_runs_once_per_score(paper_robot, monkeypatch):
+    """One score() of a batch solves each leg's kinematics once, for the candidates whose legs
+    reach only, even with a motion constraint."""
+    import gaitplan.scoring.problem as problem_module
+
+    calls = []
+    real = problem_module.leg_motion
+
+    def counting(robot, leg, com, *args, **kwargs):
+        calls.append(com.shape[0])
+        return real(robot, leg, com, *args, **kwargs)
+
+    monkeypatch.setattr(problem_module, "leg_motion", counting)
+    problem = Problem(paper_robot, constraints=[*DEFAULT_CONSTRAINTS, PeakTorque()])
+    s = problem.score(0.6, [0.3, 1.2, 0.3], [0.7, 0.84, 0.6])
+    assert list(s.ok["geometry"]) == [True, False, True]
+    assert calls == [2, 2]
+
+
+def test_a_kinematics_failure_is_a_gc_failure(paper_robot, monkeypatch):
+    """A candidate whose kinematics fails although GC holds geometrically counts as GC
+    violated (no motion, NaN MSR), once; the other candidates of its batch keep their scores,
+    and evaluate returns it as infeasible instead of raising."""
+    import gaitplan.scoring.problem as problem_module
+    from gaitplan.exceptions import UnreachablePoseError
+
+    problem = Problem(paper_robot)
+    S, z = np.array([0.3, 0.3, 0.3]), np.array([0.65, 0.705, 0.75])
+    clean = problem.score(0.5, S, z)
+    real = problem_module.leg_motion
+
+    def failing(robot, leg, com, *args, **kwargs):
+        if np.any(np.abs(com[..., 2] - 0.705) < 1e-9):
+            raise UnreachablePoseError(leg.name, 0.0, residual=1.0)
+        return real(robot, leg, com, *args, **kwargs)
+
+    monkeypatch.setattr(problem_module, "leg_motion", failing)
+    s = problem.score(0.5, S, z)
+    assert clean.ok["geometry"].all()
+    assert list(s.ok["geometry"]) == [True, False, True] and s.margin["geometry"][1] <= 0
+    assert np.isnan(s.msr[1]) and not s.feasible[1]
+    np.testing.assert_array_equal(s.msr[[0, 2]], clean.msr[[0, 2]])
+    r = problem.evaluate(0.5, 0.3, 0.705)
+    assert (
+        not r.feasible
+        and r.infeasible_because() == ["geometry", "msr not finite"]
+        and np.isnan(r.q).all()
+    )
+
+
+def test_constraint_lists_are_checked(paper_robot):
+    """Duplicate names, non-constraints and a bad ``needs`` are refused, naming the field."""
+    with pytest.raises(ParameterError, match="constraints"):
+        Problem(paper_robot, constraints=[*DEFAULT_CONSTRAINTS, ComHeight(), ComHeight()])
+    with pytest.raises(ParameterError, match="constraints"):
+        Problem(paper_robot, constraints=["geometry"])
+    with pytest.raises(ParameterError, match="needs"):
+        ComHeight(needs="torques")

@@ -8,7 +8,6 @@ import pytest
 
 from gaitplan.exceptions import ParameterError, ResultFileError
 from gaitplan.model.params import FootParams
-from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.scoring.problem import EvalResult, ModelOptions, Problem
 
 
@@ -77,16 +76,103 @@ def test_time_grid_is_converged(paper_robot, speed, S, z):
     assert abs(base.msr - fine.msr) / fine.msr < 1e-3
 
 
-def test_batch_scores_equal_single_evaluations(problem):
-    """Scoring a batch gives each candidate's single evaluation."""
-    S = np.array([0.2, 0.3, 0.5])
-    z = np.array([0.7, 0.6, 0.55])
+def _short_shank_problem() -> Problem:
+    """The new user's biped: a 0.45 m thigh on a 0.15 m shank (knee folds flat)."""
+    from gaitplan.model.params import BipedParams
+    from gaitplan.robot.biped import Robot
+    from gaitplan.robot.urdf import paper_biped_urdf
+
+    return Problem(Robot.from_urdf(paper_biped_urdf(BipedParams(thigh=0.45, shank=0.15))))
+
+
+def _assert_score_is_evaluate(problem: Problem, speed: float, S, z) -> None:
+    """score's (K,) arrays equal the K single evaluations, constraint by constraint."""
+    s = problem.score(speed, S, z)
+    for k in range(len(S)):
+        r = problem.evaluate(speed, S[k], z[k])
+        for a, b in ((s.msr[k], r.msr), (s.energy[k], r.energy_J)):
+            assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, rel=1e-12)
+        assert bool(s.feasible[k]) == r.feasible
+        assert r.feasible == (not r.infeasible_because())
+        for n in problem.constraint_names:
+            c = r.constraints[n]
+            assert bool(s.ok[n][k]) == c.ok, (n, S[k], z[k])
+            assert s.worst[n][k] == pytest.approx(c.worst, rel=1e-12, abs=1e-15)
+            assert s.time[n][k] == pytest.approx(c.time, abs=1e-15)
+            assert s.margin[n][k] == pytest.approx(c.margin, rel=1e-12, abs=1e-15)
+        assert r.constraints["geometry"].ok == bool(np.isfinite(r.q).all())
+
+
+@pytest.mark.parametrize("make", [lambda: None, _short_shank_problem], ids=["paper", "short_shank"])
+def test_score_and_evaluate_agree_over_the_search_box(paper_robot, make):
+    """score (batched) and evaluate (one candidate) give the same MSR, verdicts, worst values,
+    times and margins on a seeded random sample of the search box, with heights near both ends
+    of the standing range (short steps there, so that both verdicts occur: a walking step
+    reaches less far than standing, and its swing foot rises by C)."""
+    from gaitplan.search.optimizer import default_bounds
+
+    problem = make() or Problem(paper_robot)
+    rng = np.random.default_rng(20261216)
+    b = default_bounds(problem)
+    lo, hi = problem.com_height_range()
+    S = np.concatenate([rng.uniform(*b.step_length, 12), rng.uniform(0.05, 0.12, 12)])
+    z = np.concatenate(
+        [
+            rng.uniform(*b.com_height, 12),
+            lo + rng.uniform(-0.02, 0.05, 6),
+            hi + rng.uniform(-0.02, 0.005, 6),
+        ]
+    )
+    _assert_score_is_evaluate(problem, 0.6, S, z)
+    ok = problem.score(0.6, S, z).ok["geometry"]
+    assert ok[12:18].any() and not ok[12:18].all() and ok[18:].any() and not ok[18:].all()
+
+
+def test_a_short_shank_biped_gives_one_answer_below_its_reach():
+    """The new user's case: thigh 0.45 m, shank 0.15 m at z_c 0.25-0.55 m. The legs are at least
+    |l_thigh - l_shank| = 0.3 m long (plus the leg margin), so with the hips l_body + l_ankle =
+    0.25 m above the ankles no z_c below 0.556 m can stand: score and evaluate both say GC
+    violated with no MSR, and evaluate returns that result instead of raising."""
+    problem = _short_shank_problem()
+    lo, hi = problem.com_height_range()
+    m = problem.limits.leg_margin
+    assert lo == pytest.approx(0.2 + 0.05 + (0.45 - 0.15) + m * 0.6, abs=1e-12)
+    assert hi == pytest.approx(0.2 + 0.05 + (1 - m) * 0.6, abs=1e-12)
+    z = np.linspace(0.25, 0.55, 7)
+    S = np.full(7, 0.3)
     s = problem.score(0.5, S, z)
-    for k in range(3):
-        r = problem.evaluate(0.5, S[k], z[k])
-        assert s.msr[k] == pytest.approx(r.msr, rel=1e-12)
-        for n in CONSTRAINT_NAMES:
-            assert bool(s.ok[n][k]) == r.constraints[n].ok
+    assert not s.ok["geometry"].any() and np.isnan(s.msr).all()
+    for zk in z:
+        r = problem.evaluate(0.5, 0.3, zk)
+        assert (
+            not r.feasible
+            and r.infeasible_because() == ["geometry", "msr not finite"]
+            and math.isnan(r.msr)
+        )
+    _assert_score_is_evaluate(problem, 0.5, S, z)
+
+
+def test_the_shortest_reach_follows_the_knee_limit(paper_urdf):
+    """A knee that bends forward to 2 rad at most reaches no closer than the law of cosines
+    gives, |hip - ankle| = 2 l cos(1 rad) for two 0.3 m links, and com_height_range starts there."""
+    import re
+
+    from gaitplan.robot.biped import Robot
+
+    urdf = re.sub(
+        r'(<joint name="(left|right)_knee".*?upper=")[^"]+',
+        r"\g<1>2.0",
+        paper_urdf,
+        flags=re.S,
+    )
+    robot = Robot.from_urdf(urdf)
+    for leg in robot.legs.values():
+        assert leg.min_length == pytest.approx(0.6 * math.cos(1.0), abs=1e-12)
+    problem = Problem(robot)
+    lo, _ = problem.com_height_range()
+    assert lo == pytest.approx(0.25 + 0.6 * math.cos(1.0) + 0.01 * 0.6, abs=1e-12)
+    s = problem.score(0.4, [0.05, 0.05], [lo - 1e-3, lo + 0.05])
+    assert list(s.ok["geometry"]) == [False, True]
 
 
 def test_unreachable_candidate_is_reported_not_raised(problem):

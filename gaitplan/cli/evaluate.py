@@ -23,7 +23,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="energy (MSR) and constraints of one gait",
         description="Evaluate one gait: the COM/ZMP pattern, both legs' joint angles, speeds "
         "and torques, the 12 motors' energy and the mechanical specific resistance "
-        "J = E / (m g S), and the four constraints (GC, SC, FFL, YML).",
+        "J = E / (m g S), and the constraints (GC, SC, FFL, YML).",
     )
     add_speed_argument(p)
     p.add_argument(
@@ -51,22 +51,14 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-#: What each constraint's worst value is, and its unit (docs/model.md, constraints).
-CONSTRAINT_TEXT = {
-    "geometry": ("max |hip - ankle|", "m"),
-    "zmp": ("ZMP distance outside its region (< 0: inside)", "m"),
-    "friction": ("max |horizontal COM acceleration| / g", "-"),
-    "yaw": ("max |yaw moment|", "N m"),
-}
-
-
 def format_constraint(name: str, c) -> str:
-    """One constraint's line: verdict, what the worst value is, with its unit and limit."""
-    what, unit = CONSTRAINT_TEXT.get(name, ("worst", ""))
-    u = f" {unit}" if unit and unit != "-" else ""
+    """One constraint's line: name and symbol, verdict, what the worst value is, with its
+    unit and limit (all from the constraint; docs/model.md, "Constraints")."""
+    label = f"{name} ({c.symbol})" if c.symbol else name
+    u = f" {c.unit}" if c.unit and c.unit != "-" else ""
     return (
-        f"  {name:9s} {'ok      ' if c.ok else 'VIOLATED'} {what} {c.worst:.6g}{u} "
-        f"(limit {c.limit:.6g}{u}) at t = {c.time:+.4f} s"
+        f"  {label:15s} {'ok      ' if c.ok else 'VIOLATED'} {c.quantity or 'worst'} "
+        f"{c.worst:.6g}{u} (limit {c.limit:.6g}{u}) at t = {c.time:+.4f} s"
     )
 
 

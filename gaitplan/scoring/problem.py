@@ -390,6 +390,7 @@ class Problem:
                 margin=float(sc.margin[c.name][0]),
                 symbol=c.symbol,
                 unit=c.unit,
+                quantity=c.quantity,
             )
             for c in self.constraints
         }

@@ -81,6 +81,7 @@ class ConstraintSummary:
     margin: float = math.nan  # [-]
     symbol: str = ""
     unit: str = ""
+    quantity: str = ""  # what worst is, in words
 
     def as_dict(self) -> dict:
         return {
@@ -91,6 +92,7 @@ class ConstraintSummary:
             "margin": json_number(self.margin),
             "symbol": self.symbol,
             "unit": self.unit,
+            "quantity": self.quantity,
         }
 
 

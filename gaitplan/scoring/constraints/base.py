@@ -16,6 +16,7 @@ docs/model.md, "Constraints". A constraint is a frozen dataclass with
   legs cannot reach): such candidates skip the kinematics, and a candidate whose
   kinematics fails counts as violating it,
 - ``colour``: its colour in the plots (None: a palette colour by position),
+- ``quantity``: what ``worst`` is, in words, for text output,
 
 and a method ``evaluate(step) -> ConstraintResult`` batched over the K
 candidates of the step (:class:`~gaitplan.scoring.step.PatternStep` or
@@ -131,6 +132,7 @@ class Constraint:
         needs: "pattern" or "motion".
         prunes: A violating candidate has no motion (skips the kinematics).
         colour: Plot colour (any matplotlib colour), None for a palette colour.
+        quantity: What ``worst`` is, in words (text output).
     """
 
     name: str = ""
@@ -140,6 +142,7 @@ class Constraint:
     needs: str = "pattern"
     prunes: bool = False
     colour: str | None = None
+    quantity: str = ""
 
     def __post_init__(self) -> None:
         if not self.name or not self.name.isidentifier():

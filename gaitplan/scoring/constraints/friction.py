@@ -31,6 +31,7 @@ class Friction(Constraint):
     limit: float | None = None
     needs: str = "pattern"
     colour: str | None = "#92c5de"
+    quantity: str = "max |horizontal COM acceleration| / g"
 
     def problem_limit(self, problem: Problem) -> float:
         """mu of the problem's limits [-]."""

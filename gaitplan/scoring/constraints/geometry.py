@@ -40,6 +40,7 @@ class Geometry(Constraint):
     needs: str = "pattern"
     prunes: bool = True
     colour: str | None = "#c9c9c9"
+    quantity: str = "|hip - ankle| outside the legs' reach (< 0: inside)"
 
     def scale(self, problem: Problem) -> float:
         """The longest reach (1 - m_leg) l [m]."""

@@ -32,6 +32,7 @@ class YawMoment(Constraint):
     limit: float | None = None
     needs: str = "pattern"
     colour: str | None = "#b2abd2"
+    quantity: str = "max |yaw moment|"
 
     def problem_limit(self, problem: Problem) -> float:
         """Y_max of the problem's limits [N m]."""

@@ -33,6 +33,7 @@ class ZMPStability(Constraint):
     limit: float | None = 0.0
     needs: str = "pattern"
     colour: str | None = "#f4a582"
+    quantity: str = "ZMP distance outside its region (< 0: inside)"
 
     def scale(self, problem: Problem) -> float:
         """The sole's half length a [m]."""
