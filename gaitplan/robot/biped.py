@@ -146,6 +146,11 @@ class Robot:
             with a closed-form IK (for checks).
         footprint: (length, width) [m] of the soles placed from the foot
             geometry, None when the soles are frames of the model.
+        origin: How the robot was loaded, enough to load it again: the
+            :meth:`from_urdf` arguments (the URDF's absolute path, or its text
+            when it came as text; the SRDF's path), and ``description``, the
+            robot description's name or TOML file when one loaded it. Empty
+            for a robot built by :meth:`from_model`.
     """
 
     model: pin.Model
@@ -161,6 +166,7 @@ class Robot:
     q_ref: np.ndarray | None = None
     allow_closed_form: bool = True
     footprint: tuple[float, float] | None = None
+    origin: dict = field(default_factory=dict)
 
     def __getstate__(self) -> dict:
         """Pickle the model and the legs, not the scratch data or the per-thread caches.
@@ -257,6 +263,17 @@ class Robot:
                 f"leg joint {in_legs[0]!r} is a mimic joint; gaitplan needs six independent "
                 "joints a leg (mimic joints elsewhere stay at the reference posture)",
             )
+        from_text = source == _URDF_TEXT
+        robot.origin = {
+            "urdf": None if from_text else str(Path(urdf).resolve()),
+            "urdf_text": xml if from_text else None,
+            "sole_frames": _plain(sole_frames),
+            "trunk_frame": trunk_frame,
+            "com_frame": com_frame,
+            "sole_offsets": _plain(sole_offsets),
+            "srdf": None if srdf is None else str(Path(srdf).resolve()),
+            "reference": reference,
+        }
         return robot
 
     @classmethod
@@ -357,10 +374,23 @@ def load_paper_robot(params: BipedParams | None = None) -> Robot:
 # -- loading and checks ---------------------------------------------------------
 
 
+def _plain(value):
+    """``value`` with mappings as dicts and sequences as lists (JSON-ready), None kept."""
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    return [_plain(v) for v in value] if isinstance(value, Sequence | np.ndarray) else value
+
+
+#: ``Robot.source`` of a robot loaded from URDF text rather than a file.
+_URDF_TEXT = "<URDF text>"
+
+
 def _read_urdf(urdf: str | os.PathLike[str]) -> tuple[str, str]:
     """(XML text, source description) of a URDF path or URDF text."""
     if isinstance(urdf, str) and urdf.lstrip().startswith("<"):
-        return urdf, "<URDF text>"
+        return urdf, _URDF_TEXT
     path = Path(urdf)
     if not path.is_file():
         what = "is a directory, not a URDF file" if path.is_dir() else "no such file"

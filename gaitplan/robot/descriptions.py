@@ -89,6 +89,7 @@ class RobotDescription:
         motors: Per-joint motors {joint name: MotorParams} overriding ``motor``.
         closed_form: False forces the numerical leg path.
         description: One line for ``gaitplan robots``.
+        source: The TOML file it was read from (None for a built-in or one built in Python).
     """
 
     name: str
@@ -107,6 +108,7 @@ class RobotDescription:
     motors: Mapping[str, MotorParams] = field(default_factory=dict)
     closed_form: bool = True
     description: str = ""
+    source: str | None = None
 
     def __post_init__(self) -> None:
         if self.urdf is not None and self.example_robot_data is not None:
@@ -168,6 +170,7 @@ class RobotDescription:
                 reference=self.reference,
             )
         robot.allow_closed_form = bool(self.closed_form)
+        robot.origin["description"] = self.name if self.source is None else str(self.source)
         unknown = set(self.motors) - set(robot.joint_names)
         if unknown:
             raise RobotModelError(
@@ -354,7 +357,7 @@ def load_description(path: str | os.PathLike[str]) -> RobotDescription:
         p = Path(value)
         return str(p if p.is_absolute() else base / p)
 
-    kw: dict = {"name": data.get("name", path.stem)}
+    kw: dict = {"name": data.get("name", path.stem), "source": str(path.resolve())}
     for key in ("description", "reference", "trunk_frame", "com_frame"):
         if key in data:
             if not isinstance(data[key], str):

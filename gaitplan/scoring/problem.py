@@ -123,6 +123,7 @@ class Problem:
         self.coeffs = power_coefficients(
             self.motors, len(self.joint_names), self.options.coefficients
         )
+        self._settings: dict | None = None
 
     @property
     def constraint_names(self) -> tuple[str, ...]:
@@ -155,6 +156,18 @@ class Problem:
     def with_options(self, **changes) -> Problem:
         """A copy with some model options changed."""
         return self.replace(options=replace(self.options, **changes))
+
+    def settings(self) -> dict:
+        """Everything needed to rebuild this problem, JSON-ready (computed once).
+
+        See :func:`gaitplan.scoring.provenance.problem_settings`; the problem must
+        not be changed in place after the first call.
+        """
+        if self._settings is None:
+            from gaitplan.scoring.provenance import problem_settings
+
+            self._settings = problem_settings(self)
+        return self._settings
 
     # -- reach --------------------------------------------------------------
     def leg_reach(self) -> tuple[float, float]:
@@ -434,6 +447,7 @@ class Problem:
             qd=step.qd[0],
             tau=step.tau[0],
             power=sum(p[0] for p in joint_power(step.tau, step.qd, self.coeffs)),
+            settings=self.settings(),
         )
 
 

@@ -34,6 +34,11 @@ import numpy as np
 
 from gaitplan.exceptions import GaitplanError, ResultFileError
 
+#: Format tag of the result files written now (2: with the problem's settings).
+RESULT_FORMAT = "gaitplan.EvalResult/2"
+#: The format tags read (a field added since the first has a default for older files).
+READABLE_FORMATS = ("gaitplan.EvalResult/1", RESULT_FORMAT)
+
 #: Most samples (rows of ``t``) a result may have.
 MAX_SAMPLES = 200_000
 #: Most columns of a 2-D array (joints, coordinates) and most joints.
@@ -63,15 +68,11 @@ _COLUMNS = {
 }
 
 
-#: The format tags a result file may carry (``meta["format"]``).
-FORMATS = ("gaitplan.EvalResult/1",)
-
-
 def read_result(
     path: str | os.PathLike[str],
     cls: type,
     arrays: tuple[str, ...],
-    formats: tuple[str, ...] = FORMATS,
+    formats: tuple[str, ...] = READABLE_FORMATS,
 ) -> dict:
     """The constructor arguments of ``cls`` stored in the result file ``path``, checked.
 
@@ -118,8 +119,14 @@ def _read(path: Path, zf: zipfile.ZipFile, cls: type, arrays: tuple[str, ...], f
         raise ResultFileError(path, f"member 'meta' is not valid JSON ({exc})") from None
     if not isinstance(meta, dict):
         raise ResultFileError(path, "member 'meta' is not a JSON object")
-    if meta.pop("format", None) not in formats:
-        raise ResultFileError(path, "not a gaitplan result file (format tag missing)")
+    tag = meta.pop("format", None)
+    if tag not in formats:
+        raise ResultFileError(
+            path,
+            "not a gaitplan result file (format tag missing)"
+            if tag is None
+            else f"format {tag!r} is not one this version reads ({', '.join(formats)})",
+        )
     kwargs = _check_fields(path, cls, meta, "meta", exclude=set(arrays), build=False)
     n_joints = len(kwargs["joint_names"])
     if n_joints > MAX_COLUMNS:
@@ -214,9 +221,12 @@ def _check_fields(
     unknown = sorted(set(data) - set(names))
     if unknown:
         raise ResultFileError(path, f"{where}.{unknown[0]}: not a field of {cls.__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
     out = {}
     for name in names:
         if name not in data:
+            if _has_default(fields[name]):  # a field added later: older files lack it
+                continue
             raise ResultFileError(path, f"{where}.{name}: missing")
         out[name] = _value(path, hints[name], data[name], f"{where}.{name}")
     if build:
@@ -225,6 +235,10 @@ def _check_fields(
         except GaitplanError as exc:
             raise ResultFileError(path, f"{where}: {exc}") from None
     return out
+
+
+def _has_default(f: dataclasses.Field) -> bool:
+    return f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
 
 
 def _value(path: Path, hint, value, where: str):

@@ -11,13 +11,14 @@ import json
 import math
 import os
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
 from gaitplan.fileio import atomic_write
 from gaitplan.scoring.options import ModelOptions
+from gaitplan.scoring.resultfile import RESULT_FORMAT, read_result
 
 
 @dataclass(frozen=True)
@@ -145,6 +146,8 @@ class EvalResult:
     qd: np.ndarray  # (N, 12) [rad/s]
     tau: np.ndarray  # (N, 12) [N m]
     power: np.ndarray  # (N, 12) electrical power per joint [W]
+    # provenance
+    settings: dict = field(default_factory=dict)  # problem_settings of its problem
 
     @property
     def period(self) -> float:
@@ -192,7 +195,7 @@ class EvalResult:
         meta["options"] = asdict(self.options)
         meta["constraints"] = {n: asdict(c) for n, c in self.constraints.items()}
         meta["joint_names"] = list(self.joint_names)
-        meta["format"] = "gaitplan.EvalResult/1"
+        meta["format"] = RESULT_FORMAT
         arrays = {name: getattr(self, name) for name in _ARRAYS}
         path = Path(path)
 
@@ -205,12 +208,13 @@ class EvalResult:
     def load(cls, path: str | os.PathLike[str]) -> EvalResult:
         """Read a file written by :meth:`save`, every member and field checked first.
 
+        Files of the first format (before the settings were recorded) load with
+        empty ``settings``.
+
         Raises:
             ResultFileError: not such a file, or a member or field is not what it
                 should be (see :mod:`gaitplan.scoring.resultfile`).
         """
-        from gaitplan.scoring.resultfile import read_result
-
         return cls(**read_result(path, cls, _ARRAYS))
 
     def csv_columns(self) -> list[str]:
