@@ -79,7 +79,8 @@ def test_every_constraint_line_names_its_quantity_and_unit(capsys):
     assert set(lines) == {"geometry", "zmp", "friction", "yaw"}
     assert "ZMP distance outside its region" in lines["zmp"] and "(limit 0 m)" in lines["zmp"]
     assert lines["yaw"].count(" N m") == 2
-    assert lines["geometry"].count(" m ") >= 1 and "(limit 0.594 m)" in lines["geometry"]
+    # GC: the distance of |hip - ankle| outside the legs' reach band (docs/model.md section 8)
+    assert "outside the legs' reach" in lines["geometry"] and "(limit 0 m)" in lines["geometry"]
     assert "/ g" in lines["friction"]  # dimensionless: a ratio to g
 
 
