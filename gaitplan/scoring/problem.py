@@ -157,6 +157,13 @@ class Problem:
         """A copy with some model options changed."""
         return self.replace(options=replace(self.options, **changes))
 
+    def __getstate__(self) -> dict:
+        """Pickle with the settings computed here, so that worker processes never need to
+        record them (no ``git`` subprocess in a worker)."""
+        state = self.__dict__.copy()
+        state["_settings"] = self.settings()
+        return state
+
     def settings(self) -> dict:
         """Everything needed to rebuild this problem, JSON-ready (computed once).
 
