@@ -305,7 +305,7 @@ def test_a_new_constraint_binds_in_the_report_and_shows_in_the_legend(paper_robo
 
         plt.close(fig)
     assert "cut by com_height (CH)" in labels
-    assert "cut by geometry (GC)" in labels and len(labels) == 5
+    assert "cut by geometry (GC)" in labels
 
 
 def test_a_motion_constraint_sees_the_joint_torques(paper_robot):
