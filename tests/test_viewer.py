@@ -415,3 +415,31 @@ def test_play_from_gait_options_uses_the_robots_stance_width():
     )  # fmt: skip
     w = _walk_from_args(args, visual)
     assert np.ptp(np.r_[w.left_foot[:, 1], w.right_foot[:, 1]]) == pytest.approx(0.2)
+
+
+def test_a_result_walk_plays_the_saved_joint_angles(tmp_path, paper_robot, monkeypatch):
+    """Given the robot, a saved result's walk carries the result's own q: at the walk's samples
+    (the result's sample times) it equals the IK of the walk's poses on every step, the
+    mirrored ones included, and the frames then interpolate it without solving the IK."""
+    import gaitplan.robot.kinematics as kin
+    from gaitplan.scoring.problem import Problem
+    from gaitplan.viz import viewer
+
+    res = Problem(paper_robot).evaluate(0.4, 0.3, 0.65)
+    path = res.save(tmp_path / "step.npz")
+    wk = viewer.result_walk(path, n_steps=3, n_samples=res.options.n_samples, robot=paper_robot)
+    assert wk.leg_q is not None and set(wk.step) == {0, 1, 2}
+    zero = np.zeros_like(wk.com)
+    for side, sole, vel in (
+        ("left", wk.left_foot, wk.left_foot_vel),
+        ("right", wk.right_foot, wk.right_foot_vel),
+    ):
+        ik = kin.leg_motion(paper_robot, side, wk.com, wk.com_vel, sole, vel, zero).q
+        np.testing.assert_allclose(wk.leg_q[side], ik, atol=1e-9)
+
+    def no_ik(*args, **kwargs):
+        raise AssertionError("the IK was solved again")
+
+    monkeypatch.setattr(kin, "leg_motion", no_ik)
+    fr = viewer.frames(wk, paper_robot)
+    assert fr.q is not None and np.isfinite(fr.q).all()

@@ -111,7 +111,7 @@ def _walk_from_args(
                 f"{', '.join(given)}: a result file ({args.result}) holds its own gait; "
                 "give either the file or the gait options, not both"
             )
-        return result_walk(args.result, n_steps=args.steps, robot_name=visual.robot.model.name)
+        return result_walk(args.result, n_steps=args.steps, robot=visual.robot)
     missing = [
         opt
         for opt, value in (

@@ -68,6 +68,9 @@ class Walk:
         footprints: Every placement of a sole, in order (the right foot's start, then
             each step's support, then the last landing), N + 2 of them.
         step_length, period: S [m] and T [s] of the steps.
+        leg_q: {"left": (M, 6), "right": (M, 6)} joint angles of each leg at each
+            sample (chain order) when known, e.g. from a saved result [rad];
+            None: the viewer solves the IK.
     """
 
     t: np.ndarray
@@ -84,6 +87,7 @@ class Walk:
     footprints: tuple[Footprint, ...]
     step_length: float
     period: float
+    leg_q: dict[str, np.ndarray] | None = None
 
 
 def walk(pattern: StepPattern, n_steps: int = 6, n_samples: int = 200) -> Walk:

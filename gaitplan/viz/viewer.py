@@ -26,6 +26,7 @@ block) ends.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Sequence
@@ -92,8 +93,8 @@ def gait_walk(
     from gaitplan.model.walk import walk
 
     foot = foot if foot is not None else FootParams()
-    if method == "fixed":
-        foot = FootParams(foot.half_length, foot.half_width, 0.0)
+    # Draw the pattern's own AZR (a point for the fixed-ZMP baseline, whose allowance is 0).
+    foot = dataclasses.replace(foot, eta=make_pattern(method, gait, foot).eta)
     return walk(make_pattern(method, gait, foot), n_steps=n_steps, n_samples=n_samples)
 
 
@@ -102,12 +103,17 @@ def result_walk(
     n_steps: int = 6,
     n_samples: int = 100,
     robot_name: str | None = None,
+    robot: Robot | None = None,
 ) -> Walk:
     """The walk of ``n_steps`` steps of the gait saved in a result file (.npz).
 
     The gait (V, S, z_c, W, C, DSP ratio, g, eta and the method) is read from the
     file and the walk rebuilt from it, with the sole and allowable ZMP region
-    the result was computed for.
+    the result was computed for. Given the ``robot``, the walk carries the
+    result's own joint angles (``Walk.leg_q``: the saved q interpolated at the
+    walk's samples, mirrored onto the other leg on every second step), so the
+    viewer does not solve the IK again; a robot whose legs are not mirror images
+    (or a result without joint angles) leaves ``leg_q`` None.
 
     Args:
         path: The .npz written by ``EvalResult.save`` (``evaluate --save``, run_opt.py).
@@ -115,6 +121,8 @@ def result_walk(
         n_samples: Uniform samples per step.
         robot_name: If given, the robot (Pinocchio model name) the result must
             have been computed for.
+        robot: The robot the result was computed for (its name is checked as
+            ``robot_name`` is).
 
     Raises:
         ResultFileError: The file is missing, corrupt, not a gaitplan result, or
@@ -124,10 +132,9 @@ def result_walk(
 
     path = Path(path)
     res = EvalResult.load(path)
-    if robot_name is not None and res.robot_name != robot_name:
-        raise ResultFileError(
-            path, f"was computed for robot {res.robot_name!r}, not {robot_name!r}"
-        )
+    for name in (robot_name, None if robot is None else robot.model.name):
+        if name is not None and res.robot_name != name:
+            raise ResultFileError(path, f"was computed for robot {res.robot_name!r}, not {name!r}")
     try:
         gait = GaitParams(
             res.speed,
@@ -141,7 +148,70 @@ def result_walk(
         foot = FootParams(res.sole_half_length, res.sole_half_width, res.eta)
     except ParameterError as exc:
         raise ResultFileError(path, f"holds an invalid gait ({exc})") from None
-    return gait_walk(gait, foot, res.options.method, n_steps, n_samples)
+    wk = gait_walk(gait, foot, res.options.method, n_steps, n_samples)
+    if robot is None:
+        return wk
+    return dataclasses.replace(wk, leg_q=_result_leg_q(res, wk, robot))
+
+
+def _mirror_signs(robot: Robot) -> np.ndarray | None:
+    """Signs s (6,) with q_left = s * q_right for mirror-image poses (y -> -y), or None.
+
+    A joint turning about axis a_R on the right leg turns the mirror image about
+    M a_R (M = diag(1, -1, 1)) by the opposite angle, so s_i = -(a_L,i . M a_R,i)
+    when the legs' axes (trunk frame, reference configuration) are mirror images;
+    None when they are not (within 1e-9).
+    """
+    from gaitplan.robot.biped import revolute_axis
+
+    model, data = robot.model, robot.data
+    rot = data.oMf[robot.trunk_frame].rotation
+    mirror = np.array([1.0, -1.0, 1.0])
+
+    def axes(leg):
+        out = []
+        for j in leg.joint_ids:
+            axis = revolute_axis(model.joints[j])
+            if axis is None:
+                return None
+            out.append(rot.T @ (data.oMi[j].rotation @ axis))
+        return np.array(out)
+
+    left, right = axes(robot.legs["left"]), axes(robot.legs["right"])
+    if left is None or right is None:
+        return None
+    dots = np.einsum("ij,ij->i", left, right * mirror)
+    if not np.allclose(np.abs(dots), 1.0, atol=1e-9):
+        return None
+    return -np.sign(dots)
+
+
+def _result_leg_q(res, wk: Walk, robot: Robot) -> dict[str, np.ndarray] | None:
+    """Each leg's saved joint angles at the walk's samples (module docstring of result_walk)."""
+    signs = _mirror_signs(robot)
+    if signs is None or not np.isfinite(res.q).all():
+        return None
+    try:
+        cols = {
+            side: [res.joint_names.index(j) for j in leg.joint_names]
+            for side, leg in robot.legs.items()
+        }
+    except ValueError:  # a joint the result does not have
+        return None
+    keep = np.append(np.diff(res.t) > 0, True)  # right limits: increasing times for interp
+    ts = res.t[keep]
+    local = np.clip(wk.t - wk.step * wk.period, ts[0], ts[-1])  # time within its step
+
+    def at(side: str) -> np.ndarray:
+        q = res.q[keep][:, cols[side]]
+        return np.stack([np.interp(local, ts, q[:, i]) for i in range(q.shape[1])], axis=-1)
+
+    q_left, q_right = at("left"), at("right")
+    odd = (wk.step % 2 == 1)[:, None]  # mirrored steps: each leg does what the other did
+    return {
+        "left": np.where(odd, signs * q_right, q_left),
+        "right": np.where(odd, q_left / signs, q_right),
+    }
 
 
 @dataclass(frozen=True)
@@ -167,11 +237,13 @@ class Frames:
 def frames(
     walk: Walk, robot: Robot | None = None, speed_factor: float = 1.0, fps: int = FPS
 ) -> Frames:
-    """Resample ``walk`` at dt = speed_factor / fps [s] and solve the legs' IK there.
+    """Resample ``walk`` at dt = speed_factor / fps [s], with the robot's joint angles.
 
     Positions are interpolated linearly between the walk's samples (the
     right limit is kept where a sample time appears twice); the joint angles
-    come from :func:`gaitplan.robot.kinematics.leg_motion` at every frame.
+    are the walk's own (``walk.leg_q``, e.g. a saved result's), interpolated
+    likewise, or else come from :func:`gaitplan.robot.kinematics.leg_motion` at
+    every frame.
 
     Raises:
         ParameterError: speed_factor or fps not > 0.
@@ -199,15 +271,18 @@ def frames(
     if robot is not None:
         from gaitplan.robot.kinematics import configuration, leg_motion
 
-        com_vel = interp(walk.com_vel)
-        zero = np.zeros_like(com)
-        leg_q = {}
-        for name, sole, vel in (
-            ("left", left, interp(walk.left_foot_vel)),
-            ("right", right, interp(walk.right_foot_vel)),
-        ):
-            motion = leg_motion(robot, name, com, com_vel, sole, vel, zero, method="auto", t=t)
-            leg_q[name] = motion.q.reshape(n, 6)
+        if walk.leg_q is not None:
+            leg_q = {name: interp(walk.leg_q[name]) for name in robot.legs}
+        else:
+            com_vel = interp(walk.com_vel)
+            zero = np.zeros_like(com)
+            leg_q = {}
+            for name, sole, vel in (
+                ("left", left, interp(walk.left_foot_vel)),
+                ("right", right, interp(walk.right_foot_vel)),
+            ):
+                m = leg_motion(robot, name, com, com_vel, sole, vel, zero, method="auto", t=t)
+                leg_q[name] = m.q.reshape(n, 6)
         q = configuration(robot, com, leg_q)
     return Frames(t=t, com=com, left_sole=left, right_sole=right, zmp=zmp, q=q, dt=dt)
 
