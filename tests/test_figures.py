@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gaitplan.scoring.problem import CONSTRAINT_NAMES
+from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.search.optimizer import FeasibilityMap, Optimum
 from gaitplan.viz.plots import feasibility_figure, sweep_figure
 
@@ -87,7 +87,7 @@ def test_fig5_has_a_labelled_colourbar_only_occurring_cuts_and_the_optimum_in_th
         colourbars = [a for a in fig.axes[1:] if "MSR" in a.get_ylabel()]
         assert len(colourbars) == 1
         labels = [t.get_text() for t in ax.get_legend().get_texts()]
-        assert labels[0] == "cut by geometry" and len(labels) == 2
+        assert labels[0] == "cut by geometry (GC)" and len(labels) == 2
         assert labels[1].startswith("optimum")
         stars = [ln for ln in ax.get_lines() if ln.get_marker() == "*"]
         assert stars and not stars[0].get_clip_on()
