@@ -1,0 +1,611 @@
+"""The paper model's scorer fused into one compiled pass per candidate (numba).
+
+docs/model.md, "Speed". For each of K candidates (S, z_c) at one speed, one
+loop does what the numpy pipeline of :class:`~gaitplan.scoring.problem.Problem`
+does over arrays, with the same formulas in the same order:
+
+1. the proposed (or fixed, eta = 0) pattern: V_ss by the same safeguarded
+   Newton on the logarithm, the per-segment coefficient tables
+   (gaitplan/model/proposed.py), the sample grid of ``n_samples`` uniform
+   times plus every boundary as left and right limit (gaitplan/model/pattern.py);
+2. the swing foot, the leg force and the support share (model/swing.py,
+   model/forces.py);
+3. GC from the analytic reach (robot/reach.py: segment ends and the roots of
+   d . d' by bracketing and safeguarded Newton), SC (signed distance from the
+   AZR or the DSP hull), FFL and YML, each with its worst value and time;
+4. where GC holds, both legs' closed-form joint speeds and torques
+   (robot/kinematics.py, ``_fast_motion``), the motor power
+   a tau^2 + b tau qd + c qd^2 per joint (clipped at zero without
+   regeneration) and its trapezoidal integral over the samples, then J.
+
+No array is allocated per sample. The numpy pipeline stays the reference
+(tests/test_fused.py checks this kernel against it and against the per-sample
+Pinocchio path to 1e-9).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+#: Status codes of a candidate.
+OK, UNREACHABLE, OUT_OF_RANGE = 0, 1, 2
+#: Order of the constraints in the kernel's outputs.
+GEOMETRY, ZMP, FRICTION, YAW = 0, 1, 2, 3
+
+_RTOL_VSS = 1e-14
+_MAX_ITER_VSS = 100
+_MAX_OMEGA_HALF_PERIOD = 700.0
+_T_RTOL = 1e-14
+_MAX_NEWTON = 60
+_N_SEG = 5
+_N_BOUND = 6
+
+
+@nb.njit(cache=True)
+def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
+    """Pattern coefficients of one candidate into ``tab`` (9, 5) and ``bnd`` (6,).
+
+    Rows of tab: x_t0, x_a, x_b, x_c2, y_t0, y_a, y_b, y_d2; row 8 holds
+    (omega, T, T_ss, T_ds, dx) where dx is the COM travel in half a DSP.
+    Returns False when omega T / 2 overflows cosh (the numpy path raises then).
+    """
+    T = S / V
+    t_ds = dsp_ratio * T
+    t_ss = T - t_ds
+    om = math.sqrt(grav / zc)
+    if not om * T / 2 <= _MAX_OMEGA_HALF_PERIOD:
+        return False
+    static = V * t_ss <= 2.0 * ea
+    if static:
+        v_ss = V
+    else:
+        lo = 2.0 * ea / t_ss
+        hi = S / t_ds
+        half_ds = 0.5 * t_ds
+        half_ss = 0.5 * t_ss
+        w_half = om * half_ss
+        v = (0.5 * S - ea) / (math.sinh(w_half) / om + half_ds * math.cosh(w_half))
+        v = min(max(v, lo), hi)
+        for _ in range(_MAX_ITER_VSS):
+            inv_v = 1.0 / v
+            h = half_ss - ea * inv_v
+            wh = om * h
+            sh = math.sinh(wh)
+            ch = math.cosh(wh)
+            g = v * sh / om + half_ds * v * ch
+            f = ea + g - 0.5 * S
+            dh = ea * inv_v * inv_v
+            fp = sh / om + v * ch * dh + half_ds * (ch + v * om * sh * dh)
+            if f < 0:
+                lo = v
+            else:
+                hi = v
+            dv = math.log(g / (0.5 * S - ea)) * g / fp
+            converged = abs(dv) <= _RTOL_VSS * abs(v)
+            v_new = v - dv
+            if not (v_new > lo and v_new < hi) and not converged:
+                v_new = 0.5 * (lo + hi)
+            v = v_new
+            if converged:
+                break
+        v_ss = v
+    t_c = t_ss if static else 2.0 * ea / v_ss
+    h = 0.0 if static else max(0.5 * (t_ss - t_c), 0.0)
+    v_ds = v_ss * math.cosh(om * h)
+    edge = 0.5 * V * t_ss if static else ea
+    q0 = 0.5 * W - eb
+    half = 0.5 * om * t_ss
+    v_y = om * q0 / (1.0 / math.tanh(half) + 0.5 * om * t_ds)
+    k_y = v_y / (om * math.sinh(half))
+    c2 = 0.5 * v_ss / om
+    x_t0 = (-T / 2, -t_c / 2, 0.0, t_c / 2, T / 2)
+    x_a = (-S / 2, -edge, 0.0, edge, S / 2)
+    x_b = (v_ds, 0.0, v_ss, 0.0, v_ds)
+    x_c2 = (0.0, c2, 0.0, c2, 0.0)
+    y_t0 = (-T / 2, 0.0, 0.0, 0.0, T / 2)
+    y_a = (0.0, q0, q0, q0, 0.0)
+    y_b = (v_y, 0.0, 0.0, 0.0, -v_y)
+    y_d2 = (0.0, -0.5 * k_y, -0.5 * k_y, -0.5 * k_y, 0.0)
+    for j in range(_N_SEG):
+        tab[0, j] = x_t0[j]
+        tab[1, j] = x_a[j]
+        tab[2, j] = x_b[j]
+        tab[3, j] = x_c2[j]
+        tab[4, j] = y_t0[j]
+        tab[5, j] = y_a[j]
+        tab[6, j] = y_b[j]
+        tab[7, j] = y_d2[j]
+    bnd[0] = -T / 2
+    bnd[1] = -t_ss / 2
+    bnd[2] = -t_c / 2
+    bnd[3] = t_c / 2
+    bnd[4] = t_ss / 2
+    bnd[5] = T / 2
+    tab[8, 0] = om
+    tab[8, 1] = T
+    tab[8, 2] = t_ss
+    tab[8, 3] = t_ds
+    # dx = x(T/2) - x(T_ss/2), x(T_ss/2) with the segment to its left (as pattern.segment).
+    seg_l = 0
+    for j in range(1, _N_BOUND - 1):
+        if bnd[j] < t_ss / 2:
+            seg_l += 1
+    x_end = _com_x(tab, om, T / 2, _N_SEG - 1)
+    tab[8, 4] = x_end - _com_x(tab, om, t_ss / 2, seg_l)
+    return True
+
+
+@nb.njit(cache=True)
+def _com_x(tab, om, t, seg):
+    tau = t - tab[0, seg]
+    e = math.exp(om * tau)
+    return tab[2, seg] * tau + tab[1, seg] + tab[3, seg] * (e - 1.0 / e)
+
+
+@nb.njit(cache=True)
+def _state(tab, om, t, seg, out):
+    """COM and ZMP (x, y, xd, yd, xdd, ydd, p, q) at t with segment seg's formula."""
+    w2 = om * om
+    tau = t - tab[0, seg]
+    e = math.exp(om * tau)
+    ie = 1.0 / e
+    b = tab[2, seg]
+    p = b * tau + tab[1, seg]
+    c2 = tab[3, seg]
+    xs = (e - ie) * c2
+    out[0] = p + xs
+    out[4] = xs * w2
+    out[2] = (e + ie) * c2 * om + b
+    out[6] = p
+    tau = t - tab[4, seg]
+    e = math.exp(om * t)
+    ie = 1.0 / e
+    b = tab[6, seg]
+    q = b * tau + tab[5, seg]
+    d2 = tab[7, seg]
+    yc = (e + ie) * d2
+    out[1] = q + yc
+    out[5] = yc * w2
+    out[3] = (e - ie) * d2 * om + b
+    out[7] = q
+
+
+@nb.njit(cache=True)
+def _swing(S, C, t_ss, t, phase, out):
+    """Swing sole (x, z, xd, zd, xdd, zdd) at t; phase 0 first DSP, 1 SSP, 2 last DSP."""
+    if phase == 1:
+        k = math.pi / t_ss
+        u = k * t
+        su = math.sin(u)
+        cu = math.cos(u)
+        out[0] = su * S
+        out[1] = cu * cu * C
+        out[2] = cu * (math.pi * S / t_ss)
+        out[3] = su * cu * -(2.0 * math.pi * C / t_ss)
+        out[4] = -S * k * k * su
+        out[5] = -2.0 * C * k * k * (2.0 * cu * cu - 1.0)  # cos(2u)
+    else:
+        out[0] = -S if phase == 0 else S
+        for i in range(1, 6):
+            out[i] = 0.0
+
+
+@nb.njit(cache=True)
+def _grid(bnd, n, t, seg):
+    """pattern.sample_times(n): n uniform times plus inner boundaries twice, sorted.
+
+    Fills t and seg (length n + 2 (N_BOUND - 2)); ties ordered by segment, then
+    uniform before boundary (the numpy path's two stable argsorts).
+    """
+    nb_ = _N_BOUND
+    t0 = bnd[0]
+    span = bnd[nb_ - 1] - bnd[0]
+    # Boundary samples in time order (inner boundaries are non-decreasing).
+    m = 2 * (nb_ - 2) + 2
+    tb = np.empty(m)
+    sb = np.empty(m, dtype=np.int64)
+    tb[0] = bnd[0]
+    sb[0] = 0
+    i = 1
+    for j in range(1, nb_ - 1):
+        tb[i] = bnd[j]
+        sb[i] = j - 1
+        tb[i + 1] = bnd[j]
+        sb[i + 1] = j
+        i += 2
+    tb[m - 1] = bnd[nb_ - 1]
+    sb[m - 1] = nb_ - 2
+    # Merge with the interior uniform samples (u = linspace(0, 1, n)[1:-1]).
+    iu = 1
+    ib = 0
+    o = 0
+    n_u = n - 1
+    tu = 0.0
+    su = 0
+    have_u = False
+    while ib < m or iu < n_u:
+        if iu < n_u and not have_u:
+            tu = t0 + (iu * (1.0 / (n - 1))) * span
+            su = 0
+            for j in range(1, nb_ - 1):
+                if tu >= bnd[j]:
+                    su += 1
+            have_u = True
+        take_u = False
+        if ib >= m:
+            take_u = True
+        elif iu < n_u:
+            if tu < tb[ib] or (tu == tb[ib] and su <= sb[ib]):
+                take_u = True
+        if take_u:
+            t[o] = tu
+            seg[o] = su
+            iu += 1
+            have_u = False
+        else:
+            t[o] = tb[ib]
+            seg[o] = sb[ib]
+            ib += 1
+        o += 1
+
+
+@nb.njit(cache=True)
+def _phase(seg):
+    return 0 if seg == 0 else (2 if seg == _N_SEG - 1 else 1)
+
+
+@nb.njit(cache=True)
+def _dd(st, sw, sole, off, swing, zc):
+    """(f, g, g') of one leg from the COM state st and the swing sole sw at one time."""
+    if swing:
+        dx = sw[0] + off[0] - st[0]
+        dz = sw[1] + off[2] - zc
+        vx = sw[2] - st[2]
+        vz = sw[3]
+        ax = sw[4] - st[4]
+        az = sw[5]
+    else:
+        dx = sole[0] + off[0] - st[0]
+        dz = sole[2] + off[2] - zc
+        vx = -st[2]
+        vz = 0.0
+        ax = -st[4]
+        az = 0.0
+    dy = sole[1] + off[1] - st[1]
+    vy = -st[3]
+    ay = -st[5]
+    f = dx * dx + dy * dy + dz * dz
+    g = dx * vx + dy * vy + dz * vz
+    gp = vx * vx + vy * vy + vz * vz + dx * ax + dy * ay + dz * az
+    return f, g, gp
+
+
+@nb.njit(cache=True)
+def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
+    """Longest and shortest |d| of both legs with their times into res (2, 4); robot/reach.py.
+
+    soles, offs (2, 3): each leg's sole (the swing leg's x, z come from the swing
+    foot) and offset; fgg (2, 3, n) scratch for f, g, g' on the grid tg, sg.
+    """
+    n = tg.shape[0]
+    for i in range(n):
+        _state(tab, om, tg[i], sg[i], st)
+        _swing(S, C, t_ss, tg[i], _phase(sg[i]), sw)
+        for leg in range(2):
+            f, g, gp = _dd(st, sw, soles[leg], offs[leg], leg == 1, zc)
+            fgg[leg, 0, i] = f
+            fgg[leg, 1, i] = g
+            fgg[leg, 2, i] = gp
+    tol = _T_RTOL * T
+    for leg in range(2):
+        sole = soles[leg]
+        off = offs[leg]
+        swing = leg == 1
+        fmax = -np.inf
+        fmin = np.inf
+        tmax = 0.0
+        tmin = 0.0
+        for i in range(n):
+            f = fgg[leg, 0, i]
+            if f > fmax:
+                fmax = f
+                tmax = tg[i]
+            if f < fmin:
+                fmin = f
+                tmin = tg[i]
+        for i in range(n - 1):
+            if sg[i] != sg[i + 1]:
+                continue
+            inward = 1e-6 * (tg[i + 1] - tg[i])
+            g_lo = fgg[leg, 1, i] + fgg[leg, 2, i] * inward
+            g_hi = fgg[leg, 1, i + 1] - fgg[leg, 2, i + 1] * inward
+            if not g_lo * g_hi < 0.0:
+                continue
+            lo = tg[i] + inward
+            hi = tg[i + 1] - inward
+            t = lo - g_lo * (hi - lo) / (g_hi - g_lo)
+            if not (t > lo and t < hi):
+                t = 0.5 * (lo + hi)
+            neg_lo = g_lo < 0.0
+            seg = sg[i]
+            ph = _phase(seg)
+            for _ in range(_MAX_NEWTON):
+                _state(tab, om, t, seg, st)
+                if swing:
+                    _swing(S, C, t_ss, t, ph, sw)
+                f, g, gp = _dd(st, sw, sole, off, swing, zc)
+                if (g < 0.0) == neg_lo:
+                    lo = t
+                else:
+                    hi = t
+                if g == 0.0:
+                    break
+                t_new = t - g / gp
+                if not (t_new > lo and t_new < hi and math.isfinite(t_new)):
+                    t_new = 0.5 * (lo + hi)
+                done = abs(t_new - t) <= tol or hi - lo <= tol
+                t = t_new
+                if done:
+                    break
+            _state(tab, om, t, seg, st)
+            if swing:
+                _swing(S, C, t_ss, t, ph, sw)
+            f, g, gp = _dd(st, sw, sole, off, swing, zc)
+            if f > fmax:
+                fmax = f
+                tmax = t
+            if f < fmin:
+                fmin = f
+                tmin = t
+        res[leg, 0] = math.sqrt(fmax)
+        res[leg, 1] = tmax
+        res[leg, 2] = math.sqrt(fmin)
+        res[leg, 3] = tmin
+
+
+@nb.njit(cache=True)
+def _box_sdf(px, py, hx, hy):
+    dx = abs(px) - hx
+    dy = abs(py) - hy
+    inside = min(max(dx, dy), 0.0)
+    dx = max(dx, 0.0)
+    dy = max(dy, 0.0)
+    return math.sqrt(dx * dx + dy * dy) + inside
+
+
+@nb.njit(cache=True)
+def _hull_sdf(px, py, S, W, hx, hy):
+    ax = -S
+    ay = -0.5 * W
+    bx = 0.0
+    by = 0.5 * W
+    vx = (ax + hx, bx + hx, bx + hx, bx - hx, ax - hx, ax - hx)
+    vy = (ay - hy, by - hy, by + hy, by + hy, ay + hy, ay - hy)
+    dist = np.inf
+    inside = True
+    for i in range(6):
+        x0 = vx[i]
+        y0 = vy[i]
+        x1 = vx[(i + 1) % 6]
+        y1 = vy[(i + 1) % 6]
+        ex = x1 - x0
+        ey = y1 - y0
+        rx = px - x0
+        ry = py - y0
+        len2 = ex * ex + ey * ey
+        safe = len2 if len2 > 0 else 1.0
+        u = min(max((rx * ex + ry * ey) / safe, 0.0), 1.0)
+        fx = rx - u * ex
+        fy = ry - u * ey
+        d = math.sqrt(fx * fx + fy * fy)
+        cross = ex * ry - ey * rx
+        dist = min(dist, d)
+        inside = inside and cross >= 0.0
+    return -dist if inside else dist
+
+
+@nb.njit(cache=True)
+def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen):
+    """Summed motor power [W] of one leg (closed form, robot/kinematics.py); NaN if unreachable.
+
+    geo: (L1, L2, r_h x, y, z); coef (3, 6): a, b, c of the leg's joints, trunk to foot.
+    """
+    L1 = geo[0]
+    L2 = geo[1]
+    hx = geo[2]
+    hy = geo[3]
+    hz = geo[4]
+    r2 = d1 * d1 + d2 * d2
+    r = math.sqrt(r2)
+    D2 = d0 * d0 + r2
+    c4 = (D2 - (L1 * L1 + L2 * L2)) * (1.0 / (2.0 * L1 * L2))
+    if abs(c4) > 1.0:
+        return np.nan
+    s4 = math.sqrt(1.0 - c4 * c4)
+    ir = 1.0 / r
+    c2 = -(d2 * ir)
+    s2 = d1 * ir
+    k1 = c4 * L2 + L1
+    k2 = s4 * L2
+    Y = -(d0 * k1 + r * k2)
+    X = r * k1 - d0 * k2
+    iD2 = 1.0 / D2
+    s3 = Y * iD2
+    c3 = X * iD2
+    qd1 = (d1 * v2 - d2 * v1) / r2
+    rd = (d1 * v1 + d2 * v2) * ir
+    a = rd * r + d0 * v0
+    qd3 = a / s4 * (-1.0 / (L1 * L2))
+    a = rd * d0 - r * v0
+    a -= (c4 * (L1 * L2) + L2 * L2) * qd3
+    qd2 = a * iD2
+    qd4 = -(qd2 + qd3)
+    qd5 = -qd1
+    t0 = f0 * hy - f1 * hx
+    t1 = f1 * hz - f2 * hy
+    t2 = -((hz * f0 - hx * f2) * c2 + (hx * f1 - hy * f0) * s2)
+    kx = s3 * L1 + hx
+    ky = -(c3 * s2) * L1 + hy
+    kz = c3 * c2 * L1 + hz
+    t3 = -((kz * f0 - kx * f2) * c2 + (kx * f1 - ky * f0) * s2)
+    kx = hx - d0
+    ky = hy - d1
+    kz = hz - d2
+    t4 = -((kz * f0 - kx * f2) * c2 + (kx * f1 - ky * f0) * s2)
+    t5 = kz * f1 - ky * f2
+    taus = (t0, t1, t2, t3, t4, t5)
+    qds = (0.0, qd1, qd2, qd3, qd4, qd5)
+    total = 0.0
+    for i in range(6):
+        tq = taus[i]
+        w = qds[i]
+        p = coef[0, i] * tq * tq + coef[1, i] * tq * w + coef[2, i] * w * w
+        if not regen and p < 0.0:
+            p = 0.0
+        total += p
+    return total
+
+
+@nb.njit(cache=True)
+def score_batch(V, S, zc, params, regen, n_samples, out):
+    """Score K candidates at speed V into out (K, 10): worst (4), time (4), energy, status.
+
+    params (76,): scalars (12) W, C, dsp_ratio, g, eta a and eta b of the pattern,
+    the AZR's half length and width, mass, force sign (+-m), GC's shortest and
+    longest reach; then per leg (left, right) 14 values: the GC offset (3) =
+    ankle + com_offset - hip (joint origins), the IK offset (3) = cf.ankle +
+    com_offset - cf.hip, L1, L2, r_h (3) = com_offset - cf.hip and 3 unused; then
+    per leg a, b, c of its joints trunk to foot (2, 3, 6). Constraint columns
+    geometry, zmp, friction, yaw. Energy [J] is NaN where GC fails or the closed
+    form cannot reach; status OK, UNREACHABLE or OUT_OF_RANGE.
+    """
+    scal = params[0:12]
+    legs = params[12:40].reshape((2, 14))
+    coef = params[40:76].reshape((2, 3, 6))
+    W, C, dsp, grav = scal[0], scal[1], scal[2], scal[3]
+    ea, eb, hx_azr, hy_azr = scal[4], scal[5], scal[6], scal[7]
+    mass, fsign, gc_lo, gc_hi = scal[8], scal[9], scal[10], scal[11]
+    tab = np.empty((9, _N_SEG))
+    bnd = np.empty(_N_BOUND)
+    n = n_samples + 2 * (_N_BOUND - 2)
+    ts = np.empty(n)
+    ss = np.empty(n, dtype=np.int64)
+    nbk = 24 + 2 * (_N_BOUND - 2)
+    tg = np.empty(nbk)
+    sg = np.empty(nbk, dtype=np.int64)
+    st = np.empty(8)
+    sw = np.empty(6)
+    soles = np.zeros((2, 3))
+    soles[0, 1] = 0.5 * W
+    soles[1, 1] = -0.5 * W
+    offs = np.empty((2, 3))
+    offs[0] = legs[0, 0:3]
+    offs[1] = legs[1, 0:3]
+    fgg = np.empty((2, 3, nbk))
+    res = np.empty((2, 4))
+    geo_l = legs[0, 6:11]
+    geo_r = legs[1, 6:11]
+    k_count = S.shape[0]
+    for k in range(k_count):
+        s = S[k]
+        z = zc[k]
+        if not _setup(V, s, z, W, dsp, grav, ea, eb, tab, bnd):
+            out[k, 9] = OUT_OF_RANGE
+            continue
+        om = tab[8, 0]
+        T = tab[8, 1]
+        t_ss = tab[8, 2]
+        dxh = tab[8, 4]
+        # GC: the analytic reach of both legs (longest, then shortest; left, then right).
+        _grid(bnd, 24, tg, sg)
+        _reach(tab, T, om, s, C, t_ss, z, tg, sg, soles, offs, st, sw, fgg, res)
+        gc_w = -np.inf
+        gc_t = 0.0
+        for leg in range(2):
+            if res[leg, 0] - gc_hi > gc_w:
+                gc_w = res[leg, 0] - gc_hi
+                gc_t = res[leg, 1]
+            if gc_lo - res[leg, 2] > gc_w:
+                gc_w = gc_lo - res[leg, 2]
+                gc_t = res[leg, 3]
+        out[k, GEOMETRY] = gc_w
+        out[k, 4 + GEOMETRY] = gc_t
+        reach = gc_w <= 1e-9
+        _grid(bnd, n_samples, ts, ss)
+        zmp_w = -np.inf
+        fr_w = -np.inf
+        yaw_w = -np.inf
+        zmp_t = fr_t = yaw_t = 0.0
+        e = 0.0
+        p_prev = 0.0
+        t_prev = 0.0
+        ok_ik = True
+        inv = 0.5 / dxh
+        for i in range(n):
+            t = ts[i]
+            seg = ss[i]
+            ph = _phase(seg)
+            _state(tab, om, t, seg, st)
+            x, y, xd, yd, xdd, ydd, p, q = st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7]
+            # SC
+            if ph == 1:
+                d = _box_sdf(p, q - 0.5 * W, hx_azr, hy_azr)
+            else:
+                d = _hull_sdf(-p if ph == 2 else p, q, s, W, hx_azr, hy_azr)
+            if d > zmp_w:
+                zmp_w = d
+                zmp_t = t
+            # FFL
+            fr = math.sqrt(xdd * xdd + ydd * ydd) / grav
+            if fr > fr_w:
+                fr_w = fr
+                fr_t = t
+            # share and YML
+            if ph == 0:
+                w = 0.5 + (x + 0.5 * s) * inv
+            elif ph == 2:
+                w = 0.5 + (0.5 * s - x) * inv
+            else:
+                w = 1.0
+            if ph != 1 and w < 0.5:
+                cx = -s if ph == 0 else s
+                cy = -0.5 * W
+            else:
+                cx = 0.0
+                cy = 0.5 * W
+            mz = abs(fsign * ((p - cx) * ydd - (q - cy) * xdd))
+            if mz > yaw_w:
+                yaw_w = mz
+                yaw_t = t
+            if reach and ok_ik:
+                f0 = fsign * xdd
+                f1 = fsign * ydd
+                f2 = mass * grav
+                _swing(s, C, t_ss, t, ph, sw)
+                pl = _leg_power(
+                    legs[0, 3] - x, 0.5 * W + legs[0, 4] - y, legs[0, 5] - z,
+                    -xd, -yd, 0.0, w * f0, w * f1, w * f2, geo_l, coef[0], regen,
+                )  # fmt: skip
+                pr = _leg_power(
+                    sw[0] + legs[1, 3] - x, -0.5 * W + legs[1, 4] - y, sw[1] + legs[1, 5] - z,
+                    sw[2] - xd, -yd, sw[3], (1 - w) * f0, (1 - w) * f1, (1 - w) * f2,
+                    geo_r, coef[1], regen,
+                )  # fmt: skip
+                pw = pl + pr
+                if not math.isfinite(pw):
+                    ok_ik = False
+                if i > 0:
+                    e += 0.5 * (t - t_prev) * (pw + p_prev)
+                p_prev = pw
+                t_prev = t
+        out[k, ZMP] = zmp_w
+        out[k, 4 + ZMP] = zmp_t
+        out[k, FRICTION] = fr_w
+        out[k, 4 + FRICTION] = fr_t
+        out[k, YAW] = yaw_w
+        out[k, 4 + YAW] = yaw_t
+        out[k, 8] = e if reach and ok_ik else np.nan
+        out[k, 9] = UNREACHABLE if reach and not ok_ik else OK
