@@ -470,7 +470,7 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen):
 
 
 @nb.njit(cache=True)
-def score_batch(V, S, zc, params, regen, n_samples, out):
+def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
     """Score K candidates at speed V into out (K, 10): worst (4), time (4), energy, status.
 
     params (76,): scalars (12) W, C, dsp_ratio, g, eta a and eta b of the pattern,
@@ -480,7 +480,8 @@ def score_batch(V, S, zc, params, regen, n_samples, out):
     com_offset - cf.hip, L1, L2, r_h (3) = com_offset - cf.hip and 3 unused; then
     per leg a, b, c of its joints trunk to foot (2, 3, 6). Constraint columns
     geometry, zmp, friction, yaw. Energy [J] is NaN where GC fails or the closed
-    form cannot reach; status OK, UNREACHABLE or OUT_OF_RANGE.
+    form cannot reach; status OK, UNREACHABLE or OUT_OF_RANGE. With ``gc_only``
+    only GC is computed (the other columns are left as they are).
     """
     scal = params[0:12]
     legs = params[12:40].reshape((2, 14))
@@ -533,6 +534,9 @@ def score_batch(V, S, zc, params, regen, n_samples, out):
                 gc_t = res[leg, 3]
         out[k, GEOMETRY] = gc_w
         out[k, 4 + GEOMETRY] = gc_t
+        out[k, 9] = OK
+        if gc_only:
+            continue
         reach = gc_w <= 1e-9
         _grid(bnd, n_samples, ts, ss)
         zmp_w = -np.inf

@@ -1,73 +1,117 @@
-"""The fused scorer of the paper model: Problem.score in one compiled pass (docs/model.md, "Speed").
+"""The fused scorer: Problem.score of the paper model in one compiled pass (docs/model.md, "Speed").
 
-:func:`fused_inputs` checks whether a problem can use the kernel of
-:mod:`gaitplan.kernels.paper` (numba importable, the proposed or fixed
-pattern, the paper model, both legs with the closed-form IK, the default
-constraints) and packs what the kernel needs once per problem;
-:func:`fused_scores` runs it on K candidates.
+A :class:`~gaitplan.scoring.problem.Problem` scores through the kernel of
+:mod:`gaitplan.kernels.paper` when it can (:func:`fused_inputs`): numba
+importable, the proposed or fixed pattern, ``kinematics="fast"``, both legs
+with the closed-form IK and the default constraints (GC, SC, FFL, YML).
+Otherwise, or inside :func:`numpy_pipeline`, it runs the numpy pipeline,
+which stays the reference (tests/test_fused.py checks the kernel against it
+and against the per-sample Pinocchio path). Where numba is missing the
+numpy pipeline runs and a :class:`~gaitplan.kernels.FastPathWarning` says so
+once.
 """
 
 from __future__ import annotations
 
+import contextlib
+import time
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gaitplan import kernels
 from gaitplan.robot.kinematics import closed_form_leg
 
+if TYPE_CHECKING:
+    from gaitplan.scoring.problem import Problem
+    from gaitplan.scoring.results import Scores
+
 #: Patterns the kernel implements.
 FUSED_METHODS = ("proposed", "fixed")
+#: Order of the constraints in the kernel's outputs.
+FUSED_CONSTRAINTS = ("geometry", "zmp", "friction", "yaw")
+
+_state = {"enabled": True, "compile_s": None}
+
+
+@contextlib.contextmanager
+def numpy_pipeline() -> Iterator[None]:
+    """Within this block every problem scores with the numpy pipeline (the reference)."""
+    before = _state["enabled"]
+    _state["enabled"] = False
+    try:
+        yield
+    finally:
+        _state["enabled"] = before
+
+
+def compile_seconds() -> float | None:
+    """Seconds the first fused call of this process took (compiling or loading the cache)."""
+    return _state["compile_s"]
 
 
 @dataclass(frozen=True, eq=False)
 class FusedInputs:
-    """What the kernel needs of a problem, packed once (see ``score_batch``)."""
+    """What the kernel needs of a problem, packed once (``score_batch``'s params)."""
 
     params: np.ndarray  # (76,)
     regeneration: bool
     n_samples: int
+    limits: np.ndarray  # (4,) each constraint's limit
+    scales: np.ndarray  # (4,) each constraint's margin scale
 
 
-def fused_inputs(problem, shortest: float, longest: float) -> FusedInputs | None:
-    """The kernel's inputs for ``problem``, or None when it cannot use the kernel.
+def fused_inputs(problem: Problem) -> FusedInputs | None:
+    """The kernel's inputs for ``problem`` (cached on it), or None where it cannot use them."""
+    cached = problem.__dict__.get("_fused_inputs", False)
+    if cached is False:
+        cached = _pack(problem)
+        problem.__dict__["_fused_inputs"] = cached
+    if cached is not None and not kernels.available():
+        kernels.note_unavailable()
+        return None
+    return cached
 
-    Args:
-        problem: A :class:`~gaitplan.scoring.problem.Problem`.
-        shortest, longest: GC's band of |hip - ankle| [m].
-    """
+
+def _pack(problem: Problem) -> FusedInputs | None:
+    from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS
+
     opts = problem.options
     if opts.method not in FUSED_METHODS or opts.kinematics != "fast":
         return None
-    robot = problem.robot
-    cfs = [closed_form_leg(robot, name) for name in ("left", "right")]
-    if any(cf is None for cf in cfs) or getattr(robot, "allow_closed_form", True) is False:
+    if tuple(problem.constraints) != tuple(DEFAULT_CONSTRAINTS):
         return None
-    if not kernels.available():
-        kernels.note_unavailable()
+    if getattr(opts, "model", "paper") != "paper":
+        return None
+    robot = problem.robot
+    if getattr(robot, "allow_closed_form", True) is False:
+        return None
+    cfs = [closed_form_leg(robot, name) for name in ("left", "right")]
+    if any(cf is None for cf in cfs):
         return None
     foot = problem.foot
     eta = 0.0 if opts.method == "fixed" else foot.eta
     mass = float(robot.mass)
-    sign = mass if opts.force_convention == "physical" else -mass
-    scalars = np.array(
-        [
-            problem.step_width,
-            problem.clearance,
-            problem.dsp_ratio,
-            problem.gravity,
-            eta * foot.half_length,
-            eta * foot.half_width,
-            foot.azr_half_length,
-            foot.azr_half_width,
-            mass,
-            sign,
-            shortest,
-            longest,
-        ]
-    )
+    shortest, longest = problem.leg_reach()
+    scalars = [
+        problem.step_width,
+        problem.clearance,
+        problem.dsp_ratio,
+        problem.gravity,
+        eta * foot.half_length,
+        eta * foot.half_width,
+        foot.azr_half_length,
+        foot.azr_half_width,
+        mass,
+        mass if opts.force_convention == "physical" else -mass,
+        shortest,
+        longest,
+    ]
     legs = np.zeros((2, 14))
     coef = np.zeros((2, 3, 6))
+    c = problem.coeffs
     for i, (name, cf) in enumerate(zip(("left", "right"), cfs, strict=True)):
         leg = robot.legs[name]
         r_h = robot.com_offset - cf.hip
@@ -76,20 +120,100 @@ def fused_inputs(problem, shortest: float, longest: float) -> FusedInputs | None
         legs[i, 6:8] = cf.thigh, cf.shank
         legs[i, 8:11] = r_h
         cols = [problem.joint_names.index(j) for j in leg.joint_names]
-        c = problem.coeffs
         coef[i] = np.array([c.a[cols], c.b[cols], c.c[cols]])
-    params = np.concatenate([scalars, legs.ravel(), coef.ravel()])
-    return FusedInputs(params, bool(opts.regeneration), int(opts.n_samples))
+    by_name = {con.name: con for con in problem.constraints}
+    return FusedInputs(
+        params=np.concatenate([scalars, legs.ravel(), coef.ravel()]),
+        regeneration=bool(opts.regeneration),
+        n_samples=int(opts.n_samples),
+        limits=np.array([by_name[n].limit_for(problem) for n in FUSED_CONSTRAINTS]),
+        scales=np.array([by_name[n].scale(problem) for n in FUSED_CONSTRAINTS]),
+    )
 
 
-def fused_scores(inputs: FusedInputs, speed: float, S: np.ndarray, z: np.ndarray):
-    """(worst (K, 4), time (K, 4), energy (K,), status (K,)) of K candidates.
-
-    Constraint columns: geometry, zmp, friction, yaw. Status 0 ok, 1 the closed
-    form cannot reach although GC holds, 2 omega T / 2 out of range.
-    """
+def _run(inputs: FusedInputs, speed: float, S: np.ndarray, z: np.ndarray, gc_only: bool):
     from gaitplan.kernels.paper import score_batch
 
     out = np.empty((S.shape[0], 10))
-    score_batch(float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, out)
-    return out[:, 0:4], out[:, 4:8], out[:, 8], out[:, 9].astype(np.int64)
+    if _state["compile_s"] is None:
+        t0 = time.perf_counter()
+        score_batch(speed, S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only, out)
+        _state["compile_s"] = time.perf_counter() - t0
+    else:
+        score_batch(speed, S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only, out)
+    return out
+
+
+def _candidates(problem: Problem, speed, S, z) -> tuple[float, np.ndarray, np.ndarray] | None:
+    """(V, S, z) as the kernel takes them, or None where the numpy path must run (it
+    validates, and raises the same errors)."""
+    S = np.ascontiguousarray(np.atleast_1d(np.asarray(S, dtype=float)))
+    z = np.ascontiguousarray(np.atleast_1d(np.asarray(z, dtype=float)))
+    if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
+        return None
+    V = float(speed)
+    if not (np.isfinite(V) and V > 0) or not np.all(np.isfinite(S) & (S > 0) & (z > 0)):
+        return None
+    if not np.all(np.isfinite(z)):
+        return None
+    return V, S, z
+
+
+def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
+    """Problem.score through the kernel, or None where it does not apply (module docstring)."""
+    if not _state["enabled"]:
+        return None
+    inputs = fused_inputs(problem)
+    if inputs is None:
+        return None
+    cand = _candidates(problem, speed, S, z)
+    if cand is None:
+        return None
+    V, S, z = cand
+    out = _run(inputs, V, S, z, False)
+    if (out[:, 9] == 2).any():  # omega T / 2 out of range: the numpy path raises its error
+        return None
+    from gaitplan.scoring.energy import specific_resistance
+    from gaitplan.scoring.results import Scores
+
+    from gaitplan.scoring.constraints.base import TOLERANCE
+
+    energy = out[:, 8].copy()
+    msr = specific_resistance(energy, problem.robot.mass, problem.gravity, S)
+    has_motion = np.isfinite(energy)
+    worst = out[:, 0:4]
+    ok = worst <= inputs.limits + TOLERANCE
+    margin = (inputs.limits - worst) / inputs.scales
+    # No motion although GC holds (the closed form cannot reach): GC fails there.
+    failed = ok[:, 0] & ~has_motion
+    ok[:, 0] &= ~failed
+    margin[:, 0] = np.where(failed, np.minimum(margin[:, 0], 0.0), margin[:, 0])
+    names = FUSED_CONSTRAINTS
+    return Scores(
+        step_length=S.copy(),
+        com_height=z.copy(),
+        msr=msr,
+        energy=energy,
+        feasible=ok.all(axis=1) & has_motion & np.isfinite(msr),
+        ok={n: ok[:, i].copy() for i, n in enumerate(names)},
+        worst={n: worst[:, i].copy() for i, n in enumerate(names)},
+        time={n: out[:, 4 + i].copy() for i, n in enumerate(names)},
+        margin={n: margin[:, i].copy() for i, n in enumerate(names)},
+    )
+
+
+def fused_reach_margin(problem: Problem, speed, S, z) -> np.ndarray | None:
+    """Problem.reach_margin (GC's margin) through the kernel, or None where it does not apply."""
+    if not _state["enabled"]:
+        return None
+    inputs = fused_inputs(problem)
+    if inputs is None:
+        return None
+    cand = _candidates(problem, speed, S, z)
+    if cand is None:
+        return None
+    V, S, z = cand
+    out = _run(inputs, V, S, z, True)
+    if (out[:, 9] == 2).any():
+        return None
+    return (inputs.limits[0] - out[:, 0]) / inputs.scales[0]
