@@ -19,8 +19,9 @@ convergence criterion):
 ``speedup`` and ``speedup_single`` are the fair loop's time over the fast
 path's, batched and for a lone candidate. ``--json`` prints one JSON object
 with candidate_ms, single_candidate_ms, fair_loop_candidate_ms,
-reference_candidate_ms, speedup, speedup_single, talos_candidate_ms and
-main_job_s.
+reference_candidate_ms, speedup, speedup_single, talos_candidate_ms,
+main_job_s and, from the compiled fused scorer, compile_s, cache_load_s and
+the numpy pipeline's numpy_candidate_ms and numpy_single_candidate_ms.
 """
 
 from __future__ import annotations
@@ -160,6 +161,61 @@ def bench_talos(batch: int, repeat: int) -> dict:
     }
 
 
+_FIRST_CALL = (
+    "from gaitplan.scoring import fused\n"
+    "from gaitplan.scoring.problem import Problem\n"
+    "Problem().score(0.4, [0.3], [0.7])\n"
+    "print(fused.compile_seconds())\n"
+)
+
+
+def _first_fused_call_s(cache_dir: str | None) -> float:
+    """Seconds of the first fused call in a fresh process (numba's cache in ``cache_dir``)."""
+    import os
+
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    out = subprocess.run(
+        [sys.executable, "-c", _FIRST_CALL], check=True, capture_output=True, text=True, env=env
+    ).stdout
+    return float(out.strip().splitlines()[-1])
+
+
+def bench_fused(batch: int, repeat: int) -> dict:
+    """The compiled fused scorer (gaitplan/scoring/fused.py) against the numpy pipeline.
+
+    ``compile_s``: the first fused call of a fresh process with an empty numba cache
+    (compiling the kernel); ``cache_load_s``: the same with the cache filled (what
+    every later process pays); ``numpy_*``: the numpy pipeline on the same candidates.
+    """
+    from gaitplan import kernels
+    from gaitplan.scoring.fused import fused_inputs, numpy_pipeline
+
+    problem = Problem()
+    if not kernels.available() or fused_inputs(problem) is None:
+        return {"fused": False}
+    rng = np.random.default_rng(0)
+    S = rng.uniform(0.1, 0.5, batch)
+    z = rng.uniform(0.55, 0.75, batch)
+    V = 0.8
+    fast = problem.score(V, S, z).msr
+    with numpy_pipeline():
+        slow = problem.score(V, S, z).msr
+        numpy_batched = _median_ms(lambda: problem.score(V, S, z), repeat, per=batch)
+        numpy_single = _median_ms(lambda: problem.score(V, S[:1], z[:1]), repeat)
+    with tempfile.TemporaryDirectory() as cache:
+        compile_s = _first_fused_call_s(cache)
+    return {
+        "fused": True,
+        "compile_s": compile_s,
+        "cache_load_s": _first_fused_call_s(None),
+        "numpy_candidate_ms": numpy_batched,
+        "numpy_single_candidate_ms": numpy_single,
+        "fused_vs_numpy_max_rel_msr_diff": float(np.nanmax(np.abs(fast - slow) / slow)),
+    }
+
+
 def bench_main_job() -> float:
     script = Path(__file__).with_name("run_opt.py")
     with tempfile.TemporaryDirectory() as tmp:
@@ -248,6 +304,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     out = bench_candidates(args.batch, args.repeat)
     out.update(bench_talos(args.batch, args.repeat))
+    out.update(bench_fused(args.batch, args.repeat))
     if not args.no_main_job:
         out["main_job_s"] = bench_main_job()
     if not args.no_sweep:
@@ -276,6 +333,12 @@ def main(argv=None) -> int:
             f"Talos: {out['talos_candidate_ms']:.3f} ms per candidate (MSR agree with the "
             f"reference to {out['talos_fast_vs_reference_max_rel_msr_diff']:.1e})"
         )
+        if out["fused"]:
+            print(
+                f"fused kernel: compiled in {out['compile_s']:.1f} s (cache load "
+                f"{out['cache_load_s']:.2f} s); numpy pipeline {out['numpy_candidate_ms']:.3f} ms "
+                f"batched, {out['numpy_single_candidate_ms']:.3f} ms alone"
+            )
         if "main_job_s" in out:
             print(f"main job (scripts/run_opt.py, defaults): {out['main_job_s']:.2f} s wall")
         if "sweep_rows" in out:

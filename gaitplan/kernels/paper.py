@@ -31,9 +31,11 @@ import numba as nb
 import numpy as np
 
 #: Status codes of a candidate.
-OK, UNREACHABLE, OUT_OF_RANGE = 0, 1, 2
+OK, UNREACHABLE, OUT_OF_RANGE, INVALID = 0, 1, 2, 3
 #: Order of the constraints in the kernel's outputs.
 GEOMETRY, ZMP, FRICTION, YAW = 0, 1, 2, 3
+#: Output columns: worst (4), time (4), energy, status, J, ok (4), margin (4), feasible.
+WORST, TIME, ENERGY, STATUS, MSR, OK_, MARGIN, FEASIBLE, N_OUT = 0, 4, 8, 9, 10, 11, 15, 19, 20
 
 _RTOL_VSS = 1e-14
 _MAX_ITER_VSS = 100
@@ -471,21 +473,26 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen):
 
 @nb.njit(cache=True)
 def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
-    """Score K candidates at speed V into out (K, 10): worst (4), time (4), energy, status.
+    """Score K candidates at speed V into out (K, N_OUT) (columns: module constants).
 
-    params (76,): scalars (12) W, C, dsp_ratio, g, eta a and eta b of the pattern,
+    params (85,): scalars (12) W, C, dsp_ratio, g, eta a and eta b of the pattern,
     the AZR's half length and width, mass, force sign (+-m), GC's shortest and
     longest reach; then per leg (left, right) 14 values: the GC offset (3) =
     ankle + com_offset - hip (joint origins), the IK offset (3) = cf.ankle +
     com_offset - cf.hip, L1, L2, r_h (3) = com_offset - cf.hip and 3 unused; then
-    per leg a, b, c of its joints trunk to foot (2, 3, 6). Constraint columns
-    geometry, zmp, friction, yaw. Energy [J] is NaN where GC fails or the closed
-    form cannot reach; status OK, UNREACHABLE or OUT_OF_RANGE. With ``gc_only``
-    only GC is computed (the other columns are left as they are).
+    per leg a, b, c of its joints trunk to foot (2, 3, 6); then each constraint's
+    limit (4), margin scale (4) and the verdicts' tolerance. Constraint order
+    geometry, zmp, friction, yaw. Energy [J] and J are NaN where GC fails or the
+    closed form cannot reach; status OK, UNREACHABLE, OUT_OF_RANGE (omega T / 2
+    overflows) or INVALID (V, S or z_c not finite and > 0). With ``gc_only`` only
+    GC's worst, time and margin are computed.
     """
     scal = params[0:12]
     legs = params[12:40].reshape((2, 14))
     coef = params[40:76].reshape((2, 3, 6))
+    lim = params[76:80]
+    scale = params[80:84]
+    tolerance = params[84]
     W, C, dsp, grav = scal[0], scal[1], scal[2], scal[3]
     ea, eb, hx_azr, hy_azr = scal[4], scal[5], scal[6], scal[7]
     mass, fsign, gc_lo, gc_hi = scal[8], scal[9], scal[10], scal[11]
@@ -513,8 +520,14 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
     for k in range(k_count):
         s = S[k]
         z = zc[k]
+        if not (math.isfinite(V) and V > 0 and math.isfinite(s) and s > 0):
+            out[k, STATUS] = INVALID
+            continue
+        if not (math.isfinite(z) and z > 0):
+            out[k, STATUS] = INVALID
+            continue
         if not _setup(V, s, z, W, dsp, grav, ea, eb, tab, bnd):
-            out[k, 9] = OUT_OF_RANGE
+            out[k, STATUS] = OUT_OF_RANGE
             continue
         om = tab[8, 0]
         T = tab[8, 1]
@@ -532,12 +545,13 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
             if gc_lo - res[leg, 2] > gc_w:
                 gc_w = gc_lo - res[leg, 2]
                 gc_t = res[leg, 3]
-        out[k, GEOMETRY] = gc_w
-        out[k, 4 + GEOMETRY] = gc_t
-        out[k, 9] = OK
+        out[k, WORST + GEOMETRY] = gc_w
+        out[k, TIME + GEOMETRY] = gc_t
+        out[k, MARGIN + GEOMETRY] = (lim[GEOMETRY] - gc_w) / scale[GEOMETRY]
+        out[k, STATUS] = OK
         if gc_only:
             continue
-        reach = gc_w <= 1e-9
+        reach = gc_w <= lim[GEOMETRY] + tolerance
         _grid(bnd, n_samples, ts, ss)
         zmp_w = -np.inf
         fr_w = -np.inf
@@ -605,11 +619,26 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
                     e += 0.5 * (t - t_prev) * (pw + p_prev)
                 p_prev = pw
                 t_prev = t
-        out[k, ZMP] = zmp_w
-        out[k, 4 + ZMP] = zmp_t
-        out[k, FRICTION] = fr_w
-        out[k, 4 + FRICTION] = fr_t
-        out[k, YAW] = yaw_w
-        out[k, 4 + YAW] = yaw_t
-        out[k, 8] = e if reach and ok_ik else np.nan
-        out[k, 9] = UNREACHABLE if reach and not ok_ik else OK
+        out[k, WORST + ZMP] = zmp_w
+        out[k, TIME + ZMP] = zmp_t
+        out[k, WORST + FRICTION] = fr_w
+        out[k, TIME + FRICTION] = fr_t
+        out[k, WORST + YAW] = yaw_w
+        out[k, TIME + YAW] = yaw_t
+        motion = reach and ok_ik
+        out[k, ENERGY] = e if motion else np.nan
+        out[k, STATUS] = UNREACHABLE if reach and not ok_ik else OK
+        msr = e / (mass * grav * s) if motion else np.nan
+        out[k, MSR] = msr
+        feasible = motion and math.isfinite(msr)
+        for c in range(4):
+            w_c = out[k, WORST + c]
+            ok_c = w_c <= lim[c] + tolerance
+            m_c = (lim[c] - w_c) / scale[c]
+            if c == GEOMETRY and ok_c and not motion:  # no motion although GC holds: it fails
+                ok_c = False
+                m_c = min(m_c, 0.0)
+            out[k, OK_ + c] = 1.0 if ok_c else 0.0
+            out[k, MARGIN + c] = m_c
+            feasible = feasible and ok_c
+        out[k, FEASIBLE] = 1.0 if feasible else 0.0

@@ -56,11 +56,9 @@ def compile_seconds() -> float | None:
 class FusedInputs:
     """What the kernel needs of a problem, packed once (``score_batch``'s params)."""
 
-    params: np.ndarray  # (76,)
+    params: np.ndarray  # (85,)
     regeneration: bool
     n_samples: int
-    limits: np.ndarray  # (4,) each constraint's limit
-    scales: np.ndarray  # (4,) each constraint's margin scale
 
 
 def fused_inputs(problem: Problem) -> FusedInputs | None:
@@ -121,42 +119,42 @@ def _pack(problem: Problem) -> FusedInputs | None:
         legs[i, 8:11] = r_h
         cols = [problem.joint_names.index(j) for j in leg.joint_names]
         coef[i] = np.array([c.a[cols], c.b[cols], c.c[cols]])
+    from gaitplan.scoring.constraints.base import TOLERANCE
+
     by_name = {con.name: con for con in problem.constraints}
+    limits = [by_name[n].limit_for(problem) for n in FUSED_CONSTRAINTS]
+    scales = [by_name[n].scale(problem) for n in FUSED_CONSTRAINTS]
     return FusedInputs(
-        params=np.concatenate([scalars, legs.ravel(), coef.ravel()]),
+        params=np.concatenate([scalars, legs.ravel(), coef.ravel(), limits, scales, [TOLERANCE]]),
         regeneration=bool(opts.regeneration),
         n_samples=int(opts.n_samples),
-        limits=np.array([by_name[n].limit_for(problem) for n in FUSED_CONSTRAINTS]),
-        scales=np.array([by_name[n].scale(problem) for n in FUSED_CONSTRAINTS]),
     )
 
 
-def _run(inputs: FusedInputs, speed: float, S: np.ndarray, z: np.ndarray, gc_only: bool):
-    from gaitplan.kernels.paper import score_batch
+def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
+    """The kernel's output (K, N_OUT), or None where the numpy path must run instead (it
+    validates the candidates and raises the errors for bad ones)."""
+    from gaitplan.kernels.paper import N_OUT, STATUS, score_batch
 
-    out = np.empty((S.shape[0], 10))
-    if _state["compile_s"] is None:
-        t0 = time.perf_counter()
-        score_batch(speed, S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only, out)
-        _state["compile_s"] = time.perf_counter() - t0
-    else:
-        score_batch(speed, S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only, out)
-    return out
-
-
-def _candidates(problem: Problem, speed, S, z) -> tuple[float, np.ndarray, np.ndarray] | None:
-    """(V, S, z) as the kernel takes them, or None where the numpy path must run (it
-    validates, and raises the same errors)."""
-    S = np.ascontiguousarray(np.atleast_1d(np.asarray(S, dtype=float)))
-    z = np.ascontiguousarray(np.atleast_1d(np.asarray(z, dtype=float)))
+    S = np.asarray(S, dtype=float)
+    z = np.asarray(z, dtype=float)
+    if S.ndim == 0:
+        S = S.reshape(1)
+    if z.ndim == 0:
+        z = z.reshape(1)
     if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
         return None
-    V = float(speed)
-    if not (np.isfinite(V) and V > 0) or not np.all(np.isfinite(S) & (S > 0) & (z > 0)):
+    out = np.empty((S.shape[0], N_OUT))
+    args = (float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only)
+    if _state["compile_s"] is None:
+        t0 = time.perf_counter()
+        score_batch(*args, out)
+        _state["compile_s"] = time.perf_counter() - t0
+    else:
+        score_batch(*args, out)
+    if (out[:, STATUS] >= 2).any():  # out of range or invalid: the numpy path raises
         return None
-    if not np.all(np.isfinite(z)):
-        return None
-    return V, S, z
+    return out
 
 
 def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
@@ -166,39 +164,24 @@ def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
     inputs = fused_inputs(problem)
     if inputs is None:
         return None
-    cand = _candidates(problem, speed, S, z)
-    if cand is None:
+    out = _run(inputs, speed, S, z, False)
+    if out is None:
         return None
-    V, S, z = cand
-    out = _run(inputs, V, S, z, False)
-    if (out[:, 9] == 2).any():  # omega T / 2 out of range: the numpy path raises its error
-        return None
-    from gaitplan.scoring.energy import specific_resistance
+    from gaitplan.kernels.paper import ENERGY, FEASIBLE, MARGIN, MSR, OK_, TIME, WORST
     from gaitplan.scoring.results import Scores
 
-    from gaitplan.scoring.constraints.base import TOLERANCE
-
-    energy = out[:, 8].copy()
-    msr = specific_resistance(energy, problem.robot.mass, problem.gravity, S)
-    has_motion = np.isfinite(energy)
-    worst = out[:, 0:4]
-    ok = worst <= inputs.limits + TOLERANCE
-    margin = (inputs.limits - worst) / inputs.scales
-    # No motion although GC holds (the closed form cannot reach): GC fails there.
-    failed = ok[:, 0] & ~has_motion
-    ok[:, 0] &= ~failed
-    margin[:, 0] = np.where(failed, np.minimum(margin[:, 0], 0.0), margin[:, 0])
-    names = FUSED_CONSTRAINTS
+    ok = out[:, OK_ : OK_ + 4] != 0.0
+    c = enumerate(FUSED_CONSTRAINTS)
     return Scores(
-        step_length=S.copy(),
-        com_height=z.copy(),
-        msr=msr,
-        energy=energy,
-        feasible=ok.all(axis=1) & has_motion & np.isfinite(msr),
-        ok={n: ok[:, i].copy() for i, n in enumerate(names)},
-        worst={n: worst[:, i].copy() for i, n in enumerate(names)},
-        time={n: out[:, 4 + i].copy() for i, n in enumerate(names)},
-        margin={n: margin[:, i].copy() for i, n in enumerate(names)},
+        step_length=np.array(S, dtype=float).reshape(-1),
+        com_height=np.array(z, dtype=float).reshape(-1),
+        msr=out[:, MSR],
+        energy=out[:, ENERGY],
+        feasible=out[:, FEASIBLE] != 0.0,
+        ok={n: ok[:, i] for i, n in c},
+        worst={n: out[:, WORST + i] for i, n in enumerate(FUSED_CONSTRAINTS)},
+        time={n: out[:, TIME + i] for i, n in enumerate(FUSED_CONSTRAINTS)},
+        margin={n: out[:, MARGIN + i] for i, n in enumerate(FUSED_CONSTRAINTS)},
     )
 
 
@@ -209,11 +192,9 @@ def fused_reach_margin(problem: Problem, speed, S, z) -> np.ndarray | None:
     inputs = fused_inputs(problem)
     if inputs is None:
         return None
-    cand = _candidates(problem, speed, S, z)
-    if cand is None:
+    out = _run(inputs, speed, S, z, True)
+    if out is None:
         return None
-    V, S, z = cand
-    out = _run(inputs, V, S, z, True)
-    if (out[:, 9] == 2).any():
-        return None
-    return (inputs.limits[0] - out[:, 0]) / inputs.scales[0]
+    from gaitplan.kernels.paper import MARGIN
+
+    return out[:, MARGIN]
