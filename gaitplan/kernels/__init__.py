@@ -10,6 +10,7 @@ compile or cache load took in this process.
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import warnings
 
@@ -21,8 +22,9 @@ class FastPathWarning(UserWarning):
 _NOTED = False
 
 
+@functools.cache
 def available() -> bool:
-    """True when numba can be imported (the compiled kernels can run)."""
+    """True when numba can be imported (the compiled kernels can run); looked up once."""
     return importlib.util.find_spec("numba") is not None
 
 

@@ -46,7 +46,7 @@ _N_SEG = 5
 _N_BOUND = 6
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
     """Pattern coefficients of one candidate into ``tab`` (9, 5) and ``bnd`` (6,).
 
@@ -140,14 +140,14 @@ def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _com_x(tab, om, t, seg):
     tau = t - tab[0, seg]
     e = math.exp(om * tau)
     return tab[2, seg] * tau + tab[1, seg] + tab[3, seg] * (e - 1.0 / e)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _state(tab, om, t, seg, out):
     """COM and ZMP (x, y, xd, yd, xdd, ydd, p, q) at t with segment seg's formula."""
     w2 = om * om
@@ -175,7 +175,7 @@ def _state(tab, om, t, seg, out):
     out[7] = q
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _swing(S, C, t_ss, t, phase, out):
     """Swing sole (x, z, xd, zd, xdd, zdd) at t; phase 0 first DSP, 1 SSP, 2 last DSP."""
     if phase == 1:
@@ -195,7 +195,7 @@ def _swing(S, C, t_ss, t, phase, out):
             out[i] = 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _grid(bnd, n, t, seg):
     """pattern.sample_times(n): n uniform times plus inner boundaries twice, sorted.
 
@@ -254,12 +254,12 @@ def _grid(bnd, n, t, seg):
         o += 1
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _phase(seg):
     return 0 if seg == 0 else (2 if seg == _N_SEG - 1 else 1)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _dd(st, sw, sole, off, swing, zc):
     """(f, g, g') of one leg from the COM state st and the swing sole sw at one time."""
     if swing:
@@ -285,7 +285,7 @@ def _dd(st, sw, sole, off, swing, zc):
     return f, g, gp
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
     """Longest and shortest |d| of both legs with their times into res (2, 4); robot/reach.py.
 
@@ -368,7 +368,7 @@ def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
         res[leg, 3] = tmin
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _box_sdf(px, py, hx, hy):
     dx = abs(px) - hx
     dy = abs(py) - hy
@@ -378,7 +378,7 @@ def _box_sdf(px, py, hx, hy):
     return math.sqrt(dx * dx + dy * dy) + inside
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _hull_sdf(px, py, S, W, hx, hy):
     ax = -S
     ay = -0.5 * W
@@ -409,7 +409,7 @@ def _hull_sdf(px, py, S, W, hx, hy):
     return -dist if inside else dist
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen):
     """Summed motor power [W] of one leg (closed form, robot/kinematics.py); NaN if unreachable.
 

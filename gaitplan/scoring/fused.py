@@ -33,7 +33,7 @@ FUSED_METHODS = ("proposed", "fixed")
 #: Order of the constraints in the kernel's outputs.
 FUSED_CONSTRAINTS = ("geometry", "zmp", "friction", "yaw")
 
-_state = {"enabled": True, "compile_s": None}
+_state: dict = {"enabled": True, "compile_s": None, "kernel": None}
 
 
 @contextlib.contextmanager
@@ -131,11 +131,20 @@ def _pack(problem: Problem) -> FusedInputs | None:
     )
 
 
+def _kernel():
+    """The kernel module (imported on first use: it imports numba)."""
+    module = _state.get("kernel")
+    if module is None:
+        from gaitplan.kernels import paper as module
+
+        _state["kernel"] = module
+    return module
+
+
 def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     """The kernel's output (K, N_OUT), or None where the numpy path must run instead (it
     validates the candidates and raises the errors for bad ones)."""
-    from gaitplan.kernels.paper import N_OUT, STATUS, score_batch
-
+    kernel = _kernel()
     S = np.asarray(S, dtype=float)
     z = np.asarray(z, dtype=float)
     if S.ndim == 0:
@@ -144,15 +153,15 @@ def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
         z = z.reshape(1)
     if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
         return None
-    out = np.empty((S.shape[0], N_OUT))
+    out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only)
     if _state["compile_s"] is None:
         t0 = time.perf_counter()
-        score_batch(*args, out)
+        kernel.score_batch(*args, out)
         _state["compile_s"] = time.perf_counter() - t0
     else:
-        score_batch(*args, out)
-    if (out[:, STATUS] >= 2).any():  # out of range or invalid: the numpy path raises
+        kernel.score_batch(*args, out)
+    if (out[:, kernel.STATUS] >= kernel.OUT_OF_RANGE).any():  # the numpy path raises
         return None
     return out
 
@@ -167,21 +176,21 @@ def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
     out = _run(inputs, speed, S, z, False)
     if out is None:
         return None
-    from gaitplan.kernels.paper import ENERGY, FEASIBLE, MARGIN, MSR, OK_, TIME, WORST
     from gaitplan.scoring.results import Scores
 
-    ok = out[:, OK_ : OK_ + 4] != 0.0
-    c = enumerate(FUSED_CONSTRAINTS)
+    kr = _kernel()
+    ok = out[:, kr.OK_ : kr.OK_ + 4] != 0.0
+    names = FUSED_CONSTRAINTS
     return Scores(
         step_length=np.array(S, dtype=float).reshape(-1),
         com_height=np.array(z, dtype=float).reshape(-1),
-        msr=out[:, MSR],
-        energy=out[:, ENERGY],
-        feasible=out[:, FEASIBLE] != 0.0,
-        ok={n: ok[:, i] for i, n in c},
-        worst={n: out[:, WORST + i] for i, n in enumerate(FUSED_CONSTRAINTS)},
-        time={n: out[:, TIME + i] for i, n in enumerate(FUSED_CONSTRAINTS)},
-        margin={n: out[:, MARGIN + i] for i, n in enumerate(FUSED_CONSTRAINTS)},
+        msr=out[:, kr.MSR],
+        energy=out[:, kr.ENERGY],
+        feasible=out[:, kr.FEASIBLE] != 0.0,
+        ok={n: ok[:, i] for i, n in enumerate(names)},
+        worst={n: out[:, kr.WORST + i] for i, n in enumerate(names)},
+        time={n: out[:, kr.TIME + i] for i, n in enumerate(names)},
+        margin={n: out[:, kr.MARGIN + i] for i, n in enumerate(names)},
     )
 
 
@@ -195,6 +204,4 @@ def fused_reach_margin(problem: Problem, speed, S, z) -> np.ndarray | None:
     out = _run(inputs, speed, S, z, True)
     if out is None:
         return None
-    from gaitplan.kernels.paper import MARGIN
-
-    return out[:, MARGIN]
+    return out[:, _kernel().MARGIN]
