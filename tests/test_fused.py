@@ -147,3 +147,19 @@ def test_bad_candidates_raise_the_numpy_pipelines_errors():
         with pytest.raises(ParameterError):
             problem.score(0.4, S, z)
     assert fused.compile_seconds() is None or fused.compile_seconds() >= 0
+
+
+def test_the_optimum_is_the_numpy_pipelines():
+    """The optimiser finds the same optimum (S*, z_c* to 1e-4 m, J* to 1e-6) through the
+    kernel as through the numpy pipeline, at two of the main job's speeds."""
+    from gaitplan.search.optimizer import optimize
+
+    problem = Problem()
+    for speed in (0.4, 1.7):
+        fast = optimize(problem, speed, keep_result=False)
+        with numpy_pipeline():
+            ref = optimize(problem, speed, keep_result=False)
+        assert fast.step_length == pytest.approx(ref.step_length, abs=1e-4)
+        assert fast.com_height == pytest.approx(ref.com_height, abs=1e-4)
+        assert fast.msr == pytest.approx(ref.msr, rel=1e-6)
+        assert fast.binding == ref.binding

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -34,6 +35,8 @@ FUSED_METHODS = ("proposed", "fixed")
 FUSED_CONSTRAINTS = ("geometry", "zmp", "friction", "yaw")
 
 _state: dict = {"enabled": True, "compile_s": None, "kernel": None}
+#: Packed inputs per problem (kept beside it, not in it: a problem pickles as before).
+_INPUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @contextlib.contextmanager
@@ -62,11 +65,11 @@ class FusedInputs:
 
 
 def fused_inputs(problem: Problem) -> FusedInputs | None:
-    """The kernel's inputs for ``problem`` (cached on it), or None where it cannot use them."""
-    cached = problem.__dict__.get("_fused_inputs", False)
-    if cached is False:
-        cached = _pack(problem)
-        problem.__dict__["_fused_inputs"] = cached
+    """The kernel's inputs for ``problem`` (packed once), or None where it cannot use them."""
+    try:
+        cached = _INPUTS[problem]
+    except KeyError:
+        cached = _INPUTS[problem] = _pack(problem)
     if cached is not None and not kernels.available():
         kernels.note_unavailable()
         return None
