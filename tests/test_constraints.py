@@ -353,10 +353,12 @@ def test_a_kinematics_failure_is_a_gc_failure(paper_robot, monkeypatch):
     and evaluate returns it as infeasible instead of raising."""
     import gaitplan.scoring.problem as problem_module
     from gaitplan.exceptions import UnreachablePoseError
+    from gaitplan.scoring.fused import numpy_pipeline
 
     problem = Problem(paper_robot)
     S, z = np.array([0.3, 0.3, 0.3]), np.array([0.65, 0.705, 0.75])
-    clean = problem.score(0.5, S, z)
+    with numpy_pipeline():  # the failure is injected into the numpy pipeline's kinematics
+        clean = problem.score(0.5, S, z)
     real = problem_module.leg_motion
 
     def failing(robot, leg, com, *args, **kwargs):
@@ -365,7 +367,8 @@ def test_a_kinematics_failure_is_a_gc_failure(paper_robot, monkeypatch):
         return real(robot, leg, com, *args, **kwargs)
 
     monkeypatch.setattr(problem_module, "leg_motion", failing)
-    s = problem.score(0.5, S, z)
+    with numpy_pipeline():
+        s = problem.score(0.5, S, z)
     assert clean.ok["geometry"].all()
     assert list(s.ok["geometry"]) == [True, False, True] and s.margin["geometry"][1] <= 0
     assert np.isnan(s.msr[1]) and not s.feasible[1]

@@ -98,7 +98,9 @@ def _assert_score_is_evaluate(problem: Problem, speed: float, S, z) -> None:
             c = r.constraints[n]
             assert bool(s.ok[n][k]) == c.ok, (n, S[k], z[k])
             assert s.worst[n][k] == pytest.approx(c.worst, rel=1e-12, abs=1e-15)
-            assert s.time[n][k] == pytest.approx(c.time, abs=1e-15)
+            # The step is mirror-symmetric in time (every constraint's value is even in t),
+            # so a worst value is reached at t and -t: round-off picks which is reported.
+            assert abs(s.time[n][k]) == pytest.approx(abs(c.time), abs=1e-15)
             assert s.margin[n][k] == pytest.approx(c.margin, rel=1e-12, abs=1e-15)
         assert r.constraints["geometry"].ok == bool(np.isfinite(r.q).all())
 

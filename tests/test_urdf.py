@@ -168,19 +168,22 @@ def test_shipped_paper_urdf_is_what_the_generator_writes():
 
 
 def test_loading_and_scoring_the_paper_robot_imports_no_urdf_writer_scipy_or_matplotlib():
-    """A fresh interpreter that imports gaitplan and the CLI, loads the paper robot and scores a
-    candidate has not imported yourdfpy, trimesh, SciPy or matplotlib (they load on first use)."""
+    """A fresh interpreter that imports gaitplan and the CLI and loads the paper robot has not
+    imported yourdfpy, trimesh, SciPy or matplotlib; scoring a candidate then imports neither
+    the URDF writer nor matplotlib (numba, on the compiled path, brings SciPy itself)."""
     import subprocess
     import sys
 
     code = (
         "import sys, gaitplan, gaitplan.cli\n"
         "from gaitplan.scoring.problem import Problem\n"
-        "Problem().score(0.4, [0.3], [0.65])\n"
+        "problem = Problem()\n"
         "heavy = ('yourdfpy', 'trimesh', 'scipy', 'matplotlib')\n"
         "print(' '.join(m for m in heavy if m in sys.modules))\n"
+        "problem.score(0.4, [0.3], [0.65])\n"
+        "print(' '.join(m for m in heavy[:2] + heavy[3:] if m in sys.modules))\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout
-    assert out.strip() == ""
+    assert out.split("\n")[:2] == ["", ""]

@@ -53,6 +53,7 @@ from gaitplan.scoring.energy import (
     step_energy,
     supply_power,
 )
+from gaitplan.scoring.fused import fused_reach_margin, fused_scores
 from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.results import ConstraintSummary, EvalResult, Scores
 from gaitplan.scoring.step import MotionStep, PatternStep
@@ -225,6 +226,9 @@ class Problem:
 
         +inf for every candidate when no constraint prunes.
         """
+        fused = fused_reach_margin(self, speed, S, z)
+        if fused is not None:
+            return fused
         step = self.pattern_step(self._gaits(speed, S, z))
         margins = [
             np.asarray(c.evaluate(step).margin, dtype=float).reshape(len(step))
@@ -376,7 +380,14 @@ class Problem:
         return _Scored(scores, motion, {n: results[n] for n in names})
 
     def score(self, speed: float, S, z) -> Scores:
-        """Score K candidates (S[k], z[k]) at one speed; arrays (K,)."""
+        """Score K candidates (S[k], z[k]) at one speed; arrays (K,).
+
+        Through the compiled fused scorer where it applies (gaitplan/scoring/fused.py),
+        else the numpy pipeline; both give the same scores.
+        """
+        fused = fused_scores(self, speed, S, z)
+        if fused is not None:
+            return fused
         return self._run(self._gaits(speed, S, z)).scores
 
     def evaluate(self, speed: float, step_length: float, com_height: float) -> EvalResult:
