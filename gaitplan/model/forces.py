@@ -1,4 +1,4 @@
-"""Leg force on the trunk and its sharing between the legs (MODEL.md section 6).
+"""Leg force on the trunk and its sharing between the legs (docs/model.md section 5).
 
 The legs hold the trunk COM at constant height z_c; the total force they exert on it is
 
@@ -99,7 +99,7 @@ def com_force(
         mass: Total mass m lumped at the trunk COM [kg].
         gravity: g [m/s^2].
         convention: ``force_convention``: "physical" gives m (xdd, ydd, g),
-            "as_printed" m (-xdd, -ydd, g) (MODEL.md section 6).
+            "as_printed" m (-xdd, -ydd, g) (docs/model.md section 5).
 
     Raises:
         ParameterError: unknown ``force_convention``, or mass / gravity not > 0.

@@ -1,4 +1,4 @@
-"""Natural-ZMP baselines of the paper's Fig. 8 (MODEL.md section 11).
+"""Natural-ZMP baselines of the paper's Fig. 8 (docs/model.md section 3).
 
 A ZMP reference that moves forward under the support sole (Erbatur and Kurt,
 IEEE Trans. Ind. Electron. 56(3), 2009; Taskiran et al., ICRA 2010) is turned
@@ -7,7 +7,7 @@ into a COM by the Fourier-series solution of the linear inverted pendulum
 sharing and energy model are those of the proposed method; only the COM/ZMP
 pattern differs.
 
-References, in the support-foot frame of the step of MODEL.md section 1
+References, in the support-foot frame of the step of docs/model.md section 1
 (t in [-T/2, T/2], left foot centred at (0, +W/2)); ``h = T_ss / 2``:
 
     p_ref: -S/2 at -T/2, linear to -eta a at -h, linear to +eta a at +h,
@@ -43,7 +43,7 @@ harmonic by ``1 + (frequency / omega)^2``:
     x(t) = V t + sum_j sigma_j B_j / (1 + (j Omega / omega)^2) sin(j Omega t)
 
 so ``x - xdd / omega^2 = p`` holds exactly, term by term. Decision (not in
-MODEL.md, which leaves "harmonic k" open for the period-2T lateral series): the
+the model, which leaves "harmonic k" open for the period-2T lateral series): the
 Lanczos window is the same function of frequency in both planes,
 ``sigma(f) = sinc(f T / (2 pi (N + 1)))``; the lateral series therefore runs to
 the odd harmonics k <= 2N + 1 of pi / T with ``sigma_k = sinc(k / (2N + 2))``,

@@ -1,4 +1,4 @@
-"""Parameters of the method, as frozen dataclasses (MODEL.md sections 1, 2, 8, 9).
+"""Parameters of the method, as frozen dataclasses (docs/model.md sections 1, 2, 7, 8).
 
 Defaults are the paper's (section IV, tables 1 and 2). Every field is checked
 in ``__post_init__``; a bad value raises :class:`~gaitplan.exceptions.ParameterError`
@@ -54,7 +54,7 @@ def _in_half_open(obj: object, name: str, lo: float, hi: float) -> None:
 
 @dataclass(frozen=True)
 class GaitParams:
-    """One periodic step (MODEL.md section 1).
+    """One periodic step (docs/model.md section 1).
 
     Attributes:
         speed: Mean forward speed V [m/s].
@@ -104,7 +104,7 @@ class GaitParams:
 
 @dataclass(frozen=True)
 class FootParams:
-    """The sole and its allowable ZMP region (MODEL.md section 2).
+    """The sole and its allowable ZMP region (docs/model.md section 2).
 
     Attributes:
         half_length: a, half the sole length along x [m].
@@ -135,7 +135,7 @@ class FootParams:
 
 @dataclass(frozen=True)
 class Limits:
-    """Constraint limits (MODEL.md sections 7 and 9).
+    """Constraint limits (docs/model.md section 8).
 
     Attributes:
         mu: Friction coefficient for the friction force limit (FFL) [-].
@@ -156,7 +156,7 @@ class Limits:
 
 @dataclass(frozen=True)
 class MotorParams:
-    """A geared DC motor driving one joint (MODEL.md section 8; Maxon 24 V 120 W).
+    """A geared DC motor driving one joint (docs/model.md section 7; Maxon 24 V 120 W).
 
     Attributes:
         R_a: Armature resistance [Ohm].

@@ -1,6 +1,6 @@
 """The interface every COM/ZMP pattern implements, and sampling exact at phase boundaries.
 
-A pattern describes ONE step (MODEL.md section 1): t in [-T/2, T/2], left foot
+A pattern describes ONE step (docs/model.md section 1): t in [-T/2, T/2], left foot
 supporting, centred at (0, +W/2); the COM goes from x = -S/2 to x = +S/2 at
 the constant height z_c. Patterns are batched: one object can hold K candidate
 gaits (arrays of shape (K, 1)) so that the optimiser evaluates many candidates

@@ -1,4 +1,4 @@
-"""The proposed variable-ZMP pattern and the fixed-ZMP baseline (MODEL.md sections 3 and 4).
+"""The proposed variable-ZMP pattern and the fixed-ZMP baseline (docs/model.md section 3).
 
 Sagittal plane, one step t in [-T/2, T/2] with the left foot supporting at x = 0:
 
@@ -44,7 +44,7 @@ _MAX_ITER = 100
 
 
 class ProposedPattern(StepPattern):
-    """Shin and Kim's variable-ZMP pattern (MODEL.md sections 3-4), batched over candidates.
+    """Shin and Kim's variable-ZMP pattern (docs/model.md section 3), batched over candidates.
 
     Attributes (all (K, 1) arrays, [m], [s], [m/s]):
         v_ss: V_ss, COM speed while crossing the AZR in SSP (the slowest) [m/s].

@@ -1,4 +1,4 @@
-"""The swing foot of one step (MODEL.md section 5).
+"""The swing foot of one step (docs/model.md section 4).
 
 Sole centre of the swing (right) foot in the step's frame, the support (left) sole
 centred at (0, +W/2, 0):
@@ -40,7 +40,7 @@ class SwingFootState:
 
 
 def swing_foot(gait: GaitParams | GaitBatch, t: np.ndarray, phase: np.ndarray) -> SwingFootState:
-    """Swing foot of MODEL.md section 5 at times ``t`` [s] with phase codes ``phase``.
+    """Swing foot of docs/model.md section 4 at times ``t`` [s] with phase codes ``phase``.
 
     Args:
         gait: One gait, or a batch of K (arrays (K, 1) broadcast against ``t``).

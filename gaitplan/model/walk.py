@@ -1,4 +1,4 @@
-"""A whole walk: N steps built from one step by mirroring and shifting (MODEL.md section 1).
+"""A whole walk: N steps built from one step by mirroring and shifting (docs/model.md section 1).
 
 Step k (k = 0 .. N-1) is step 0 mirrored (y -> -y, left and right swapped) when k is
 odd, shifted by k S in x and by k T in time:
@@ -7,7 +7,7 @@ odd, shifted by k S in x and by k T in time:
 
 In step k the supporting sole is the left one when k is even, centred at (k S, +W/2),
 and the right one when k is odd, at (k S, -W/2); the other sole swings from
-((k-1) S, -+W/2) to ((k+1) S, -+W/2) (MODEL.md section 5). Because one step ends in the
+((k-1) S, -+W/2) to ((k+1) S, -+W/2) (docs/model.md section 4). Because one step ends in the
 middle of a DSP with the COM at x = S/2, y = 0 and the next starts there, and the
 lateral velocity is mirrored, position and velocity are continuous across steps.
 

@@ -1,6 +1,6 @@
 """Whole-body kinematics of a walking biped: IK, relative Jacobians, joint speeds and torques.
 
-MODEL.md section 7. The trunk stays upright with no yaw and the soles stay
+docs/model.md section 6. The trunk stays upright with no yaw and the soles stay
 flat, so every pose is a position: the trunk-COM frame at ``com_pos`` and each
 sole centre at ``sole_pos`` (world frame, identity orientations). The trunk
 frame origin is ``com_pos - robot.com_offset`` (zero offset for the paper's
@@ -216,7 +216,7 @@ def leg_extension(
     """|hip - ankle| [m] of ``leg`` for trunk COM and sole positions (..., 3) -> (...).
 
     hip = com_pos - com_offset + leg.hip and ankle = sole_pos + leg.ankle (trunk
-    and sole non-rotating). The geometric constraint (MODEL.md section 7)
+    and sole non-rotating). The geometric constraint (docs/model.md section 8)
     compares it with ``(1 - m_leg) leg.length``.
     """
     leg = robot.leg(leg)
@@ -779,7 +779,7 @@ def leg_motion(
     method: str = "fast",
     t: np.ndarray | None = None,
 ) -> LegMotion:
-    """Joint angles, speeds and torques of ``leg`` along trajectories (MODEL.md section 7).
+    """Joint angles, speeds and torques of ``leg`` along trajectories (docs/model.md section 6).
 
     All inputs are world-frame arrays that broadcast to (..., N, 3): N samples in
     time along the second-to-last axis, any leading batch dimensions (e.g. K

@@ -1,6 +1,6 @@
 """The geometric reach of a step: longest and shortest hip-ankle distance of each leg.
 
-docs/model.md, "Geometric reach". For each leg the hip-ankle vector of MODEL.md
+docs/model.md, "Geometric reach". For each leg the hip-ankle vector of docs/model.md
 section 7 is
 
     d(t) = (sole(t) + ankle) - (com(t) - com_offset + hip)

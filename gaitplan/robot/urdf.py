@@ -1,4 +1,4 @@
-"""The paper's biped as a generated URDF (MODEL.md section 1, paper table 1).
+"""The paper's biped as a generated URDF (docs/model.md section 1, paper table 1).
 
 The robot ``paper_biped`` has a root link ``trunk`` whose origin IS the trunk
 centre of mass (all the mass m is lumped there) and two massless legs of six

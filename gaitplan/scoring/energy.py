@@ -1,4 +1,4 @@
-"""DC-motor energy model and the mechanical specific resistance (MODEL.md section 8).
+"""DC-motor energy model and the mechanical specific resistance (docs/model.md section 7).
 
 Per joint, a geared DC motor with armature inductance, rotor inertia and
 breakaway torque neglected. With joint torque tau [N m] and joint speed qdot

@@ -13,7 +13,7 @@ import numpy as np
 
 from gaitplan.search.optimizer import Optimum
 
-#: Energy terms of the motor model (MODEL.md section 8): heat a tau^2,
+#: Energy terms of the motor model (docs/model.md section 7): heat a tau^2,
 #: mechanical b tau qdot, viscous c qdot^2.
 TERMS = ("heat", "mechanical", "viscous")
 

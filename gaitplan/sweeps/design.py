@@ -56,7 +56,7 @@ from gaitplan.model.params import BipedParams, FootParams
 DESIGN_KEYS = ("robot", "speeds", "eta", "vary")
 #: Version of the row settings (part of every row key).
 SETTINGS_FORMAT = 1
-#: The paper's symbols for the generated robot's lengths (MODEL.md section 1, table 1).
+#: The paper's symbols for the generated robot's lengths (docs/model.md section 1, table 1).
 GEOMETRY_SYMBOLS = {
     "l_thigh": "thigh",
     "l_shank": "shank",

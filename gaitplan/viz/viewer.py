@@ -9,7 +9,7 @@ The scene (all under ``/meshcat/gaitplan``):
 * ``com_path`` and ``zmp_path``: the COM and ZMP trajectories as lines (the ZMP
   line drawn on the ground, its jumps at the phase changes included);
 * ``footprints/<j>/sole`` and ``footprints/<j>/azr``: each sole placement and
-  its allowable ZMP region |p - c_x| <= eta a, |q - c_y| <= eta b (MODEL.md
+  its allowable ZMP region |p - c_x| <= eta a, |q - c_y| <= eta b (docs/model.md
   section 2) as thin rectangles;
 * ``ground``: a plane under the walk (meshcat's own grid is hidden);
 * ``zmp_marker`` and ``com_marker``: spheres at the current ZMP and COM.
