@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gaitplan import kernels
+import gaitplan.kernels as kernels
 from gaitplan.robot.kinematics import closed_form_leg
 
 if TYPE_CHECKING:
