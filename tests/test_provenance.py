@@ -144,3 +144,14 @@ def test_a_record_that_is_not_one_is_refused():
     """problem_from_settings refuses a dict without the settings format tag, naming it."""
     with pytest.raises(ParameterError, match="settings"):
         problem_from_settings({"format": "something else"})
+
+
+def test_the_main_jobs_settings_rebuild_its_problem(unusual_problem):
+    """settings.json of the main job carries the problem's record, which rebuilds a problem
+    giving the same MSR."""
+    from gaitplan.search.main_job import settings
+    from gaitplan.search.optimizer import Bounds
+
+    s = json.loads(json.dumps(settings(unusual_problem, Bounds())))
+    again = problem_from_settings(s["problem"]).evaluate(0.5, 0.25, 0.6)
+    assert again.msr == pytest.approx(unusual_problem.evaluate(0.5, 0.25, 0.6).msr, rel=1e-12)

@@ -258,7 +258,8 @@ def _save_map(grid: FeasibilityMap, run_id: str, stage: Path) -> None:
 
 
 def settings(problem: Problem, bounds: Bounds) -> dict:
-    """The settings of a run, for the record."""
+    """The settings of a run, for the record; ``problem`` holds everything needed to rebuild
+    its problem (:func:`gaitplan.scoring.provenance.problem_settings`, docs/model.md section 11)."""
     return {
         "robot": problem.robot.model.name,
         "foot": asdict(problem.foot),
@@ -268,4 +269,5 @@ def settings(problem: Problem, bounds: Bounds) -> dict:
         "clearance": problem.clearance,
         "dsp_ratio": problem.dsp_ratio,
         "bounds": asdict(bounds),
+        "problem": problem.settings(),
     }
