@@ -39,3 +39,30 @@ def test_repeated_speeds_are_refused(capsys, tmp_path):
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and "0.40" in err
     assert not (tmp_path / "r").exists()
+
+
+def test_settings_json_reruns_the_run(capsys, tmp_path):
+    """settings.json holds what it takes to rerun: the problem it rebuilds (F_v included,
+    which the run was given on the command line) gives the table's optimum again, the same
+    S*, z_c* and MSR to 1e-12, in the same search box."""
+    import json
+
+    from gaitplan.scoring.provenance import problem_from_settings
+    from gaitplan.search.optimizer import Bounds, optimize
+
+    out = tmp_path / "r"
+    code = main(["run", "--speeds", "0.7", "--out", str(out), "--workers", "1", "--no-plots",
+                 "--viscous-friction", "1e-4", "--quiet"])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    record = json.loads((out / "settings.json").read_text())
+    assert {m["F_v"] for m in record["problem"]["motors"]} == {1e-4}
+    (row,) = json.loads((out / "optimal_gaits.json").read_text())
+    b = record["bounds"]
+    bounds = Bounds(tuple(b["step_length"]), tuple(b["com_height"]))
+    again = optimize(
+        problem_from_settings(record["problem"]), 0.7, bounds=bounds, keep_result=False
+    )
+    assert again.msr == pytest.approx(row["msr"], rel=1e-12)
+    assert (again.step_length, again.com_height) == pytest.approx(
+        (row["step_length"], row["com_height"]), abs=1e-12
+    )

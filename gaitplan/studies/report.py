@@ -111,16 +111,22 @@ def render_report(summary: dict, fig_prefix: str = ".") -> str:
 
 
 def _settings_rows(cfg: dict) -> str:
-    prob, b, m = cfg["problem"], cfg["bounds"], cfg["problem"]["motors"]
+    prob, b, motors = cfg["problem"], cfg["bounds"], cfg["problem"]["motors"]
+    m = motors[0]
+    same = all({k: v for k, v in x.items() if k != "joint"} ==
+               {k: v for k, v in m.items() if k != "joint"} for x in motors)  # fmt: skip
+    which = f"all {len(motors)} joints" if same else f"{m['joint']} (others in summary.json)"
     rows = [
-        f"| robot | {prob['robot']}, foot a = {prob['foot']['half_length']} m, "
-        f"b = {prob['foot']['half_width']} m, eta = {prob['foot']['eta']} |",
+        f"| robot | {prob['robot']['name']} ({prob['robot']['mass']:g} kg), "
+        f"foot a = {prob['foot']['half_length']} m, b = {prob['foot']['half_width']} m, "
+        f"eta = {prob['foot']['eta']} |",
+        f"| code | gaitplan {prob['gaitplan_version']}, commit {prob['git_commit'] or 'unknown'} |",
         f"| gait | W = {prob['step_width']} m, C = {prob['clearance']} m, "
-        f"T_ds / T = {prob['dsp_ratio']} |",
+        f"T_ds / T = {prob['dsp_ratio']}, g = {prob['gravity']} m/s^2 |",
         f"| limits | mu = {prob['limits']['mu']}, Y_max = {prob['limits']['yaw_max']} N m, "
         f"leg margin {prob['limits']['leg_margin']} |",
-        f"| motors | R_a = {m['R_a']} Ohm, K_t = {m['K_t']} N m/A, K_b = {m['K_b']} V s/rad, "
-        f"n = {m['n']}, F_v = {m['F_v']} N m s/rad |",
+        f"| motors ({which}) | R_a = {m['R_a']} Ohm, K_t = {m['K_t']} N m/A, "
+        f"K_b = {m['K_b']} V s/rad, n = {m['n']}, F_v = {m['F_v']} N m s/rad |",
         f"| samples per step | {prob['options']['n_samples']} ({prob['options']['kinematics']} "
         "kinematics) |",
         f"| search box | S in [{b['step_length'][0]}, {b['step_length'][1]}] m, "

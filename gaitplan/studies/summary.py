@@ -9,6 +9,7 @@ of one reading's folder (:func:`write_reading`) and the sensitivity table
 
 from __future__ import annotations
 
+import copy
 import csv
 import json
 import math
@@ -20,7 +21,6 @@ import numpy as np
 from gaitplan.fileio import atomic_write, write_text_atomic
 from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.scoring.problem import Problem
-from gaitplan.search.main_job import settings
 from gaitplan.studies.attribution import (
     difference_contributions,
     largest_contributions,
@@ -38,10 +38,10 @@ READING_TITLES = {
 
 
 def study_settings(cfg: StudySettings, problem: Problem) -> dict:
-    """The study settings and the base problem's, for the summary."""
+    """The study settings and the base problem's provenance record (its method aside: the
+    studies set it), for the summary."""
     d = asdict(cfg)
-    d["problem"] = settings(problem, cfg.bounds)
-    d["problem"]["motors"] = asdict(problem.motors)
+    d["problem"] = {**copy.deepcopy(problem.settings()), "bounds": asdict(cfg.bounds)}
     d["problem"]["options"].pop("method", None)
     return d
 
