@@ -1,4 +1,5 @@
-"""Parameters of the method, as frozen dataclasses (docs/model.md sections 1, 2, 7, 8).
+"""Parameters of the method, as frozen dataclasses (docs/model.md sections 1, 2, 7, 8 and
+"Physical model").
 
 Defaults are the paper's (section IV, tables 1 and 2). Every field is checked
 in ``__post_init__``; a bad value raises :class:`~gaitplan.exceptions.ParameterError`
@@ -154,9 +155,20 @@ class Limits:
         _in_half_open(self, "leg_margin", 0.0, 1.0)
 
 
+def _optional_positive(obj: object, name: str) -> None:
+    if getattr(obj, name) is not None:
+        _positive(obj, name)
+
+
 @dataclass(frozen=True)
 class MotorParams:
-    """A geared DC motor driving one joint (docs/model.md section 7; Maxon 24 V 120 W).
+    """A geared DC motor driving one joint (docs/model.md section 7 and "Physical model";
+    Maxon 24 V 120 W).
+
+    The paper's model reads R_a, K_t, K_b, n and F_v. The physical model's drive
+    (docs/model.md, "Physical model") also reads the gear efficiency, the rotor
+    inertia and the Coulomb friction, and checks the electrical and speed limits
+    that are given (None: no such limit).
 
     Attributes:
         R_a: Armature resistance [Ohm].
@@ -164,6 +176,13 @@ class MotorParams:
         K_b: Back-EMF constant [V s/rad].
         n: Gear ratio [-].
         F_v: Viscous friction on the motor side [N m s/rad] (decision: 0).
+        eta_g: Gear efficiency in (0, 1] [-]; 1 is a lossless gear.
+        J_m: Rotor inertia (with the gear's input stage) [kg m^2].
+        tau_c: Coulomb friction on the motor side [N m].
+        U_supply: Supply voltage: limit of |u| [V]; None: no limit.
+        omega_max: Largest motor speed |n qd| [rad/s]; None: no limit.
+        I_peak: Largest motor current |i| [A]; None: no limit.
+        I_cont: Largest RMS current over the step (thermal) [A]; None: not checked.
     """
 
     R_a: float = 0.436  # [Ohm]
@@ -171,11 +190,76 @@ class MotorParams:
     K_b: float = 0.022  # [V s/rad]
     n: float = 100.0  # [-]
     F_v: float = 0.0  # [N m s/rad]
+    eta_g: float = 1.0  # [-]
+    J_m: float = 0.0  # [kg m^2]
+    tau_c: float = 0.0  # [N m]
+    U_supply: float | None = None  # [V]
+    omega_max: float | None = None  # [rad/s]
+    I_peak: float | None = None  # [A]
+    I_cont: float | None = None  # [A]
 
     def __post_init__(self) -> None:
         for name in ("R_a", "K_t", "K_b", "n"):
             _positive(self, name)
-        _non_negative(self, "F_v")
+        for name in ("F_v", "J_m", "tau_c"):
+            _non_negative(self, name)
+        if not 0.0 < _finite(self, "eta_g") <= 1.0:
+            raise ParameterError("eta_g", self.eta_g, "in (0, 1]")
+        for name in ("U_supply", "omega_max", "I_peak", "I_cont"):
+            _optional_positive(self, name)
+
+    @property
+    def has_electrical_limits(self) -> bool:
+        """Whether any of U_supply, omega_max, I_peak, I_cont is given."""
+        return any(
+            getattr(self, n) is not None for n in ("U_supply", "omega_max", "I_peak", "I_cont")
+        )
+
+
+@dataclass(frozen=True)
+class BusParams:
+    """The DC bus that all joint drives share (docs/model.md, "physical model").
+
+    Attributes:
+        regeneration_efficiency: eps in [0, 1]: the share of the power that
+            braking joints send back to the bus and that the supply gets back
+            when the bus as a whole regenerates; the supply delivers
+            max(P_bus, 0) + eps min(P_bus, 0) [-].
+    """
+
+    regeneration_efficiency: float = 1.0  # eps [-]
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= _finite(self, "regeneration_efficiency") <= 1.0:
+            raise ParameterError(
+                "regeneration_efficiency", self.regeneration_efficiency, "in [0, 1]"
+            )
+
+
+RPM = 2.0 * math.pi / 60.0  # [rad/s] per rpm
+
+#: The paper robot's physical motor profile (docs/model.md, "Physical model"), ASSUMPTIONS:
+#: the paper's motor read as a 24 V, 120-150 W brushed DC motor with a 100:1
+#: planetary gear (the paper gives only R_a, K_t, K_b and n).
+PAPER_PHYSICAL_MOTOR = MotorParams(
+    F_v=1e-6,  # [N m s/rad], motor side (assumed)
+    eta_g=0.7,  # [-], planetary 100:1 (assumed)
+    J_m=1.4e-5,  # [kg m^2], rotor and gear input (assumed)
+    tau_c=2.5e-3,  # [N m], motor side (assumed)
+    U_supply=24.0,  # [V]
+    omega_max=12000.0 * RPM,  # [rad/s] (12,000 rpm, assumed)
+    I_peak=30.0,  # [A] (assumed)
+)
+#: The paper's motor model for the energy of robots whose description gives no
+#: motors: :data:`PAPER_PHYSICAL_MOTOR` without its electrical and speed limits.
+PAPER_DRIVE_ENERGY_ONLY = MotorParams(
+    F_v=PAPER_PHYSICAL_MOTOR.F_v,
+    eta_g=PAPER_PHYSICAL_MOTOR.eta_g,
+    J_m=PAPER_PHYSICAL_MOTOR.J_m,
+    tau_c=PAPER_PHYSICAL_MOTOR.tau_c,
+)
+#: The paper robot's bus (docs/model.md, "Physical model"; assumed): half of the braking power comes back.
+PAPER_PHYSICAL_BUS = BusParams(regeneration_efficiency=0.5)
 
 
 @dataclass(frozen=True)

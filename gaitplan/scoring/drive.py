@@ -1,0 +1,153 @@
+"""The joint drives of the physical model: gear, rotor, friction, motor and the shared bus.
+
+docs/model.md, "physical model" (drive). Per joint, with joint torque tau [N m],
+speed qd [rad/s] and acceleration qdd [rad/s^2], gear ratio n, motor speed
+omega_m = n qd:
+
+    tau_m = tau / (n eta_g)        where tau qd >= 0 (the motor drives the load)
+    tau_m = tau eta_g / n          where tau qd < 0  (the load drives the motor)
+    tau_m += J_m n qdd + tau_c sign(qd) + F_v omega_m
+    i = tau_m / K_t,   u = R_a i + K_b omega_m,   P = u i
+
+All joints share one DC bus. Its power is the instantaneous sum of the joints'
+P, P_bus, and the supply delivers max(P_bus, 0) + eps min(P_bus, 0), eps the
+regeneration efficiency. E is its integral over the step.
+
+With eta_g = 1, J_m = 0, tau_c = 0 and eps = 1 this is the paper's model
+(section 8: P = a tau^2 + b tau qd + c qd^2 summed over the joints). The
+paper's ``regeneration=False`` (each joint's negative power counts as zero)
+stays that per-joint clipping; eps is then not used.
+
+Everything is vectorised over any leading axes (K candidates, N samples) with
+the joints on the last axis.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitplan.exceptions import ParameterError
+from gaitplan.model.params import BusParams, MotorParams
+from gaitplan.scoring.energy import integrate
+
+_FIELDS = ("R_a", "K_t", "K_b", "n", "F_v", "eta_g", "J_m", "tau_c")
+_LIMITS = ("U_supply", "omega_max", "I_peak", "I_cont")
+
+
+@dataclass(frozen=True, eq=False)
+class DriveParams:
+    """The drives of J joints as arrays (J,), read from one MotorParams per joint.
+
+    Limits not given are +inf.
+    """
+
+    R_a: np.ndarray  # [Ohm]
+    K_t: np.ndarray  # [N m/A]
+    K_b: np.ndarray  # [V s/rad]
+    n: np.ndarray  # [-]
+    F_v: np.ndarray  # [N m s/rad], motor side
+    eta_g: np.ndarray  # [-]
+    J_m: np.ndarray  # [kg m^2]
+    tau_c: np.ndarray  # [N m], motor side
+    U_supply: np.ndarray  # [V]
+    omega_max: np.ndarray  # [rad/s], motor side
+    I_peak: np.ndarray  # [A]
+    I_cont: np.ndarray  # [A]
+
+    @classmethod
+    def from_motors(cls, motors: MotorParams | Sequence[MotorParams], n_joints: int) -> DriveParams:
+        """One motor for every joint, or one per joint (length ``n_joints``)."""
+        if isinstance(motors, MotorParams):
+            motors = [motors] * n_joints
+        motors = list(motors)
+        if len(motors) != n_joints:
+            raise ParameterError("motors", f"{len(motors)} motors", f"one per joint ({n_joints})")
+        values = {f: np.array([getattr(m, f) for m in motors], dtype=float) for f in _FIELDS}
+        for f in _LIMITS:
+            values[f] = np.array(
+                [np.inf if getattr(m, f) is None else getattr(m, f) for m in motors], dtype=float
+            )
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class DriveState:
+    """Motor-side quantities per sample and joint, arrays (..., N, J).
+
+    Attributes:
+        tau_m: Motor torque (at the rotor, before the gear) [N m].
+        omega_m: Motor speed n qd [rad/s].
+        current: Motor current i [A].
+        voltage: Motor voltage u [V].
+        power: Electrical power u i [W] (negative: the joint returns energy).
+    """
+
+    tau_m: np.ndarray  # [N m]
+    omega_m: np.ndarray  # [rad/s]
+    current: np.ndarray  # [A]
+    voltage: np.ndarray  # [V]
+    power: np.ndarray  # [W]
+
+
+def drive_state(tau: np.ndarray, qd: np.ndarray, qdd: np.ndarray, drive: DriveParams) -> DriveState:
+    """Motor torque, speed, current, voltage and power of every joint (module docstring).
+
+    Args:
+        tau: Joint torques (..., N, J) [N m].
+        qd: Joint speeds (..., N, J) [rad/s].
+        qdd: Joint accelerations (..., N, J) [rad/s^2].
+        drive: The joints' drives.
+    """
+    tau, qd, qdd = (np.asarray(a, dtype=float) for a in (tau, qd, qdd))
+    n = drive.n
+    omega_m = n * qd
+    driving = tau * qd >= 0.0
+    tau_m = np.where(driving, tau / (n * drive.eta_g), tau * (drive.eta_g / n))
+    tau_m = tau_m + drive.J_m * n * qdd + drive.tau_c * np.sign(qd) + drive.F_v * omega_m
+    current = tau_m / drive.K_t
+    voltage = drive.R_a * current + drive.K_b * omega_m
+    return DriveState(
+        tau_m=tau_m, omega_m=omega_m, current=current, voltage=voltage, power=voltage * current
+    )
+
+
+def supply_power(power: np.ndarray, bus: BusParams, regeneration: bool = True) -> np.ndarray:
+    """Power drawn from the supply [W], (..., N), from the joints' powers (..., N, J).
+
+    With regeneration: P_bus = sum over joints, then max(P_bus, 0) + eps min(P_bus, 0).
+    Without: each joint's negative power counts as zero (the paper's reading).
+    """
+    power = np.asarray(power, dtype=float)
+    if not regeneration:
+        return np.maximum(power, 0.0).sum(axis=-1)
+    p_bus = power.sum(axis=-1)
+    eps = bus.regeneration_efficiency
+    return np.maximum(p_bus, 0.0) + eps * np.minimum(p_bus, 0.0)
+
+
+def step_energy(
+    t: np.ndarray, power: np.ndarray, bus: BusParams, regeneration: bool = True
+) -> np.ndarray:
+    """Energy drawn from the supply over the sampled step [J], (...,).
+
+    Args:
+        t: Sample times (..., N) [s] (phase boundaries twice: left and right limit).
+        power: Joint powers (..., N, J) [W], :attr:`DriveState.power`.
+        bus: The bus (regeneration efficiency eps).
+        regeneration: False: the paper's per-joint clipping (eps unused).
+    """
+    return integrate(supply_power(power, bus, regeneration), np.asarray(t, dtype=float))
+
+
+def rms(values: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Root mean square over the step of ``values`` (..., N, J) sampled at ``t`` (..., N).
+
+    sqrt(integral of values^2 dt / T), T the step's duration; (..., J).
+    """
+    t = np.asarray(t, dtype=float)
+    sq = integrate(np.swapaxes(np.asarray(values, dtype=float) ** 2, -1, -2), t[..., None, :])
+    duration = (t[..., -1] - t[..., 0])[..., None]
+    return np.sqrt(sq / duration)
