@@ -40,6 +40,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="robot name (default paper_biped, with each changed parameter appended)",
     )
+    p.add_argument(
+        "--anthropometric",
+        action="store_true",
+        help="legs with human segment masses and inertias (Winter's table), total mass kept",
+    )
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
     p.set_defaults(handler=_run_urdf)
 
@@ -59,7 +64,8 @@ def _run_urdf(args: argparse.Namespace) -> int:
         mass=args.mass,
     )
     if args.output is None or args.output == "-":
-        sys.stdout.write(paper_biped_urdf(params, args.name))
+        sys.stdout.write(paper_biped_urdf(params, args.name, anthropometric=args.anthropometric))
     else:
-        print(f"wrote {write_urdf(params, args.output, args.name)}")
+        path = write_urdf(params, args.output, args.name, anthropometric=args.anthropometric)
+        print(f"wrote {path}")
     return 0

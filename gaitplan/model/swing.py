@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gaitplan.model.params import GaitParams
-from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, GaitBatch
+from gaitplan.model.pattern import DSP_FIRST, DSP_LAST, SSP, GaitBatch
 
 
 @dataclass(frozen=True)
@@ -81,3 +81,26 @@ def swing_foot(gait: GaitParams | GaitBatch, t: np.ndarray, phase: np.ndarray) -
     y.fill(-0.5 * gait.step_width)
     yd.fill(0.0)
     return SwingFootState(x=x, y=y, z=z, xd=xd, yd=yd, zd=zd)
+
+
+def swing_foot_acceleration(
+    gait: GaitParams | GaitBatch, t: np.ndarray, phase: np.ndarray
+) -> np.ndarray:
+    """Acceleration of the swing-sole centre [m/s^2], shape (*t.shape, 3), step frame.
+
+    Twice the time derivative of :func:`swing_foot`: in SSP, with u = pi t / T_ss,
+
+        x_f'' = -S (pi / T_ss)^2 sin(u),   z_f'' = -2 C (pi / T_ss)^2 cos(2 u),
+
+    zero in DSP (the foot rests) and y_f'' = 0. It jumps at lift-off and
+    touch-down, where ``phase`` picks the side.
+    """
+    t = np.asarray(t, dtype=float)
+    dsp = np.asarray(phase) != SSP
+    k = np.pi / gait.t_ss
+    u = k * t
+    out = np.zeros((*np.broadcast_shapes(t.shape, np.shape(k)), 3))
+    out[..., 0] = -gait.step_length * k**2 * np.sin(u)
+    out[..., 2] = -2.0 * gait.clearance * k**2 * np.cos(2.0 * u)
+    out[dsp] = 0.0
+    return out

@@ -18,6 +18,22 @@ positive knee angles (axis +y). Joint limits are +-pi rad with large effort and
 velocity limits, so that the model itself never limits the gait. Visual
 geometry (a box trunk, cylinder thigh and shank, box feet of the sole size) is
 only for display.
+
+``anthropometric=True`` gives the legs human segment masses and inertias from
+Winter's table (Biomechanics and Motor Control of Human Movement), the total
+mass kept at m (the trunk keeps the rest, its COM still at the trunk origin):
+
+    segment   mass (of m, each leg)   COM from the proximal joint   radius of gyration
+    thigh     10.0 %                  43.3 % of l_thigh             0.323 l_thigh
+    shank     4.65 %                  43.3 % of l_shank             0.302 l_shank
+    foot      1.45 %                  see below                     0.475 sole length
+
+Assumptions where the table says nothing about this robot: the radius of
+gyration is about the transverse axes; about the segment's long axis it is
+taken as 0.1 of the segment length; the foot's COM is under the ankle, midway
+between the ankle joint and the sole (the paper's foot is centred under the
+ankle), its long axis along x, its length the sole length 2a. The hip yaw,
+hip roll and ankle pitch links stay massless.
 """
 
 from __future__ import annotations
@@ -78,9 +94,10 @@ def trunk_inertia(params: BipedParams) -> np.ndarray:
     return np.diag([m * (y * y + z * z) / 12, m * (x * x + z * z) / 12, m * (x * x + y * y) / 12])
 
 
-def variant_name(params: BipedParams | None = None) -> str:
+def variant_name(params: BipedParams | None = None, anthropometric: bool = False) -> str:
     """The robot name of a variant: ``paper_biped``, then each changed parameter and value
-    (``paper_biped_thigh0.35_shank0.35_mass50``), so variants are told apart."""
+    (``paper_biped_thigh0.35_shank0.35_mass50``), and ``anthropometric`` for human legs,
+    so variants are told apart."""
     p = params if params is not None else BipedParams()
     paper = BipedParams()
     changed = [
@@ -88,29 +105,78 @@ def variant_name(params: BipedParams | None = None) -> str:
         for f in dataclasses.fields(BipedParams)
         if getattr(p, f.name) != getattr(paper, f.name)
     ]
+    if anthropometric:
+        changed.append("anthropometric")
     return "_".join([ROBOT_NAME, *changed])
 
 
-def paper_biped_urdf(params: BipedParams | None = None, name: str | None = None) -> str:
+#: Winter's segment table (module docstring): mass share of m, COM share of the
+#: segment length from the proximal joint, radius of gyration share of the length.
+WINTER_SEGMENTS = {
+    "thigh": (0.100, 0.433, 0.323),
+    "shank": (0.0465, 0.433, 0.302),
+    "foot": (0.0145, 0.5, 0.475),
+}
+_LONG_AXIS_GYRATION = 0.1  # [-] of the segment length (assumed)
+
+
+def segment_inertials(params: BipedParams) -> dict[str, yourdfpy.Inertial]:
+    """The leg segments' inertials of the anthropometric variant (module docstring).
+
+    Keys "thigh", "shank", "foot"; origins in the frame of the segment's
+    proximal joint [m]; masses [kg]; inertias about the COM [kg m^2].
+    """
+    out = {}
+    for name, (mass_share, com_share, gyration) in WINTER_SEGMENTS.items():
+        m = mass_share * params.mass
+        if name == "foot":
+            length = params.sole_length
+            com = (0.0, 0.0, -params.ankle_offset / 2)
+            k = np.array([_LONG_AXIS_GYRATION, gyration, gyration]) * length
+        else:
+            length = params.thigh if name == "thigh" else params.shank
+            com = (0.0, 0.0, -com_share * length)
+            k = np.array([gyration, gyration, _LONG_AXIS_GYRATION]) * length
+        out[name] = yourdfpy.Inertial(origin=_translation(com), mass=m, inertia=np.diag(m * k**2))
+    return out
+
+
+def trunk_mass(params: BipedParams, anthropometric: bool = False) -> float:
+    """Mass of the trunk [kg]: m, or with human legs what the legs leave of m."""
+    if not anthropometric:
+        return params.mass
+    legs = 2 * sum(share for share, _, _ in WINTER_SEGMENTS.values())
+    return params.mass * (1.0 - legs)
+
+
+def paper_biped_urdf(
+    params: BipedParams | None = None, name: str | None = None, *, anthropometric: bool = False
+) -> str:
     """The URDF text of the paper's biped for ``params`` (default: paper table 1).
 
     Args:
         params: Lengths [m] and mass [kg] of the robot.
         name: The robot's name (default :func:`variant_name`: ``paper_biped`` for
             the paper's table 1).
+        anthropometric: Legs with Winter's segment masses (total mass kept).
 
     Returns:
         The URDF XML as a string.
     """
     p = params if params is not None else BipedParams()
-    name = variant_name(p) if name is None else name
+    name = variant_name(p, anthropometric) if name is None else name
+    segments = segment_inertials(p) if anthropometric else None
     grey = _material("grey", (0.6, 0.6, 0.65, 1.0))
     blue = _material("blue", (0.2, 0.35, 0.8, 1.0))
     dark = _material("dark", (0.15, 0.15, 0.15, 1.0))
     links = [
         yourdfpy.Link(
             name="trunk",
-            inertial=yourdfpy.Inertial(origin=np.eye(4), mass=p.mass, inertia=trunk_inertia(p)),
+            inertial=yourdfpy.Inertial(
+                origin=np.eye(4),
+                mass=trunk_mass(p, anthropometric),
+                inertia=trunk_inertia(p) * trunk_mass(p, anthropometric) / p.mass,
+            ),
             visuals=[
                 yourdfpy.Visual(
                     name="trunk_visual",
@@ -165,7 +231,9 @@ def paper_biped_urdf(params: BipedParams | None = None, name: str | None = None)
                         material=yourdfpy.Material(name="dark"),
                     )
                 )
-            links.append(yourdfpy.Link(name=child, visuals=visuals))
+            segment = {"hip_pitch": "thigh", "knee": "shank", "ankle_roll": "foot"}.get(joint)
+            inertial = segments[segment] if segments and segment else None
+            links.append(yourdfpy.Link(name=child, visuals=visuals, inertial=inertial))
             joints.append(
                 yourdfpy.Joint(
                     name=f"{side}_{joint}",
@@ -196,9 +264,14 @@ def paper_biped_urdf(params: BipedParams | None = None, name: str | None = None)
 
 
 def write_urdf(
-    params: BipedParams | None, path: str | os.PathLike[str], name: str | None = None
+    params: BipedParams | None,
+    path: str | os.PathLike[str],
+    name: str | None = None,
+    *,
+    anthropometric: bool = False,
 ) -> Path:
-    """Write :func:`paper_biped_urdf` ``(params, name)`` to ``path`` atomically.
+    """Write :func:`paper_biped_urdf` ``(params, name, anthropometric=...)`` to ``path``
+    atomically.
 
     Returns:
         The path written.
@@ -206,4 +279,4 @@ def write_urdf(
     Raises:
         ResultFileError: If the file cannot be written.
     """
-    return write_text_atomic(path, paper_biped_urdf(params, name))
+    return write_text_atomic(path, paper_biped_urdf(params, name, anthropometric=anthropometric))

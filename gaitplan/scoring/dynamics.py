@@ -1,0 +1,637 @@
+"""Rigid-body dynamics of the walking biped (docs/model.md, "physical model").
+
+The robot has a free-flyer root; its trunk stays upright with no yaw and its
+soles flat. Joints outside the legs (torso, arms, head) keep their values of
+the reference configuration ``robot.q_ref`` (default ``pin.neutral``), so the
+trunk and everything above the hips move as ONE rigid body, the *upper body*,
+translating without rotation. Each leg is a serial chain of six links from the
+trunk to the sole (links hanging below a leg joint are merged into it).
+
+1. Whole-body COM. The planned COM is the COM of the whole robot, legs
+   included. Per sample the trunk is placed (position p_t of the trunk frame)
+   so that c(p_t) = c_plan to 1e-9 m, each leg solved by IK to its planned
+   sole (:func:`gaitplan.robot.kinematics.leg_motion`): Newton on the three
+   trunk coordinates with the exact derivative A = dc/dp_t (soles held), below.
+2. Motion. With J the 6x6 Jacobian of the sole (world axes, at the sole
+   centre) w.r.t. the leg's joints, columns [w_j x (s - p_j); w_j] (w_j the
+   axis, p_j a point on it), the sole constraints give
+
+       qd  = J^-1 [v_sole - v_t ; 0]
+       qdd = J^-1 [a_sole - a_t - d_lin ; -d_ang]
+
+   with (d_lin, d_ang) the sole's acceleration at qdd = 0, a_t = 0 (the drift).
+   The COM velocity is c_dot = v_t + G qd summed over the legs, G's column
+   j = w_j x (sum over the links b below joint j of m_b (c_b - p_j)) / m, so
+
+       A v_t = c_dot - sum G H v_sole,    A = I - sum G H,   H = J^-1[:, :3]
+       A a_t = c_dd - c_drift - sum G (H a_sole + qdd_0)
+
+   (qdd_0 = J^-1 [-d_lin; -d_ang], c_drift the COM acceleration at qdd = 0,
+   a_t = 0). The same A is dc/dp_t in step 1.
+3. Contact wrenches. The total ground wrench is the sum of the bodies'
+   inertial wrenches, f_b = m_b (a_b + g e_z) at their COMs and
+   n_b = I_b alpha_b + omega_b x I_b omega_b (the upper body does not rotate,
+   so its n is zero). In SSP the support (left) sole takes all of it; in DSP
+   force and moment about the COM are shared w and 1 - w (MODEL.md section 6).
+   The multibody ZMP is the centre of pressure of the total wrench on z = 0:
+   p = -M_y / f_z, q = M_x / f_z about the world origin.
+4. Joint torques: tau_j = w_j . (sum over the links below j of their moments
+   about p_j minus the ground wrench's moment about p_j), which is
+   rnea(q, v, a)[joints] - sum_i J_i^T f_i.
+
+With massless legs this is MODEL.md section 7 exactly: A = I, the COM is the
+trunk COM, the ground wrench is m (cdd + g e_z) through the COM.
+
+Two paths compute the same maths: :func:`whole_body_dynamics` vectorised
+over all candidates and samples (numpy, no per-sample Python), and
+:func:`reference_dynamics`, per sample with Pinocchio's ``rnea``, frame
+Jacobians, ``centerOfMass`` and frame classical accelerations: the slow,
+obviously correct oracle of the tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from gaitplan.exceptions import UnreachablePoseError
+from gaitplan.model.params import GRAVITY
+from gaitplan.model.pattern import SSP
+from gaitplan.robot.biped import Robot
+from gaitplan.robot.kinematics import leg_motion, serial_leg
+
+#: Tolerance of the whole-body COM placement [m].
+COM_TOLERANCE = 1e-9
+_COM_MAX_ITER = 30
+_LEGS = ("left", "right")  # the left foot supports in the step of MODEL.md section 1
+
+
+@dataclass(frozen=True, eq=False)
+class _LegBodies:
+    """A leg's links: chain data (trunk frame) and inertias in their joint frames."""
+
+    rot: np.ndarray  # (6, 3, 3) joint i's frame in its parent's
+    pos: np.ndarray  # (6, 3) [m]
+    axes: np.ndarray  # (6, 3), joint frame
+    skew: np.ndarray
+    skew2: np.ndarray
+    sole_pos: np.ndarray  # (3,) in the last joint's frame [m]
+    mass: np.ndarray  # (6,) [kg]
+    com: np.ndarray  # (6, 3) in the joint frame [m]
+    inertia: np.ndarray  # (6, 3, 3) about the COM, joint-frame axes [kg m^2]
+    q_cols: tuple[int, ...]  # the leg's q indices in the full configuration
+    v_cols: tuple[int, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class BodyModel:
+    """The robot as an upper body and two serial legs (module docstring), from Pinocchio.
+
+    Attributes:
+        mass: Total mass m [kg].
+        upper_mass: Mass of the upper body [kg].
+        upper_com: Its COM in the trunk frame [m].
+        legs: {"left", "right"}: the legs' links.
+        leg_mass: Total mass of both legs [kg].
+        R_world_root: Rotation of the root frame when the trunk is upright.
+        trunk_in_root: Position of the trunk frame in the root frame [m].
+        q_base: The configuration (nq,) used for the joints outside the legs.
+    """
+
+    mass: float
+    upper_mass: float
+    upper_com: np.ndarray
+    legs: dict
+    leg_mass: float
+    R_world_root: np.ndarray
+    trunk_in_root: np.ndarray
+    q_base: np.ndarray
+
+
+def body_model(robot: Robot) -> BodyModel:
+    """The :class:`BodyModel` of ``robot`` (cached on the robot)."""
+    key = "body_model"
+    if key not in robot.cache:
+        robot.cache[key] = _build_body_model(robot)
+    return robot.cache[key]
+
+
+def _build_body_model(robot: Robot) -> BodyModel:
+    model = robot.model
+    data = model.createData()
+    q = pin.neutral(model) if robot.q_ref is None else np.array(robot.q_ref, dtype=float)
+    q[:7] = pin.neutral(model)[:7]
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    owner_of = {}
+    leg_ids = {j: name for name, leg in robot.legs.items() for j in leg.joint_ids}
+    for j in range(1, model.njoints):
+        k = j
+        while k not in leg_ids and k > 1:
+            k = model.parents[k]
+        owner_of[j] = k if k in leg_ids else 1
+    upper = pin.Inertia.Zero()
+    links = {j: pin.Inertia.Zero() for j in leg_ids}
+    for j in range(1, model.njoints):
+        Y = data.oMi[j].act(model.inertias[j])
+        o = owner_of[j]
+        if o == 1:
+            upper = upper + Y
+        else:
+            links[o] = links[o] + data.oMi[o].actInv(Y)
+    T_world_trunk = data.oMf[robot.trunk_frame]
+    upper_t = T_world_trunk.actInv(upper)
+    legs = {}
+    for name, leg in robot.legs.items():
+        chain = serial_leg(robot, leg)
+        Ys = [links[j] for j in leg.joint_ids]
+        legs[name] = _LegBodies(
+            rot=chain.rot,
+            pos=chain.pos,
+            axes=chain.axes,
+            skew=chain.skew,
+            skew2=chain.skew2,
+            sole_pos=chain.sole_pos,
+            mass=np.array([Y.mass for Y in Ys]),
+            com=np.array([Y.lever for Y in Ys]),
+            inertia=np.array([Y.inertia for Y in Ys]),
+            q_cols=tuple(leg.q_idx),
+            v_cols=tuple(leg.v_idx),
+        )
+    T_trunk_root = model.frames[robot.trunk_frame].placement.inverse()
+    return BodyModel(
+        mass=float(upper.mass + sum(Y.mass for Y in links.values())),
+        upper_mass=float(upper_t.mass),
+        upper_com=upper_t.lever.copy(),
+        legs=legs,
+        leg_mass=float(sum(Y.mass for Y in links.values())),
+        R_world_root=T_trunk_root.rotation.copy(),
+        trunk_in_root=model.frames[robot.trunk_frame].placement.translation.copy(),
+        q_base=q,
+    )
+
+
+@dataclass(frozen=True)
+class WholeBodyMotion:
+    """The whole robot along sampled steps; arrays (K, N, ...).
+
+    Joint arrays have 12 columns in the order of ``joint_names`` (the robot's
+    leg joints in q order). Wrenches are [force (3); moment about the sole
+    centre (3)] that the ground applies to each sole, world axes [N], [N m].
+
+    Attributes:
+        joint_names: The 12 leg joints.
+        q_full, v_full, a_full: Pinocchio configuration (nq), velocity and
+            acceleration (nv) of the robot with its free-flyer root.
+        trunk: Trunk-frame origin [m] (upright).
+        base: Root link origin [m] (= q_full[..., :3]).
+        com: Whole-body COM of q_full [m].
+        q, qd, qdd, tau: Leg joints [rad], [rad/s], [rad/s^2], [N m].
+        wrench_left, wrench_right: Ground wrenches at the soles.
+        zmp: Multibody ZMP (p, q) [m].
+        total_force: Total ground force [N].
+    """
+
+    joint_names: tuple[str, ...]
+    q_full: np.ndarray
+    v_full: np.ndarray
+    a_full: np.ndarray
+    trunk: np.ndarray
+    base: np.ndarray
+    com: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    wrench_left: np.ndarray
+    wrench_right: np.ndarray
+    zmp: np.ndarray
+    total_force: np.ndarray
+
+
+def leg_joint_names(robot: Robot) -> tuple[str, ...]:
+    """The 12 leg joints in the robot's q order (the columns of the joint arrays)."""
+    leg_joints = {j for leg in robot.legs.values() for j in leg.joint_names}
+    return tuple(j for j in robot.joint_names if j in leg_joints)
+
+
+# -- vectorised chain kinematics --------------------------------------------------
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (faster than np.cross on small trailing axes)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class _ChainPose:
+    """A leg's links at B samples, world-aligned axes, relative to the trunk origin."""
+
+    R: np.ndarray  # (B, 6, 3, 3) link frames
+    p: np.ndarray  # (B, 6, 3) joint origins [m]
+    w: np.ndarray  # (B, 6, 3) joint axes
+    c: np.ndarray  # (B, 6, 3) link COMs [m]
+    sole: np.ndarray  # (B, 3) sole centre [m]
+    J: np.ndarray  # (B, 6, 6) sole Jacobian [w x (s - p); w]
+
+
+def _chain_pose(leg: _LegBodies, q: np.ndarray) -> _ChainPose:
+    b = q.shape[0]
+    R = np.empty((b, 6, 3, 3))
+    p = np.empty((b, 6, 3))
+    s, c1 = np.sin(q), 1.0 - np.cos(q)
+    Rp = np.broadcast_to(np.eye(3), (b, 3, 3))
+    pp = np.zeros((b, 3))
+    for i in range(6):
+        pp = pp + Rp @ leg.pos[i] if i else np.broadcast_to(leg.pos[0], (b, 3))
+        Rj = Rp @ leg.rot[i]
+        Rq = s[:, i, None, None] * leg.skew[i] + c1[:, i, None, None] * leg.skew2[i]
+        Rq += np.eye(3)
+        Rp = Rj @ Rq
+        R[:, i] = Rp
+        p[:, i] = pp
+    w = np.einsum("bkij,kj->bki", R, leg.axes)
+    c = p + np.einsum("bkij,kj->bki", R, leg.com)
+    sole = p[:, 5] + R[:, 5] @ leg.sole_pos
+    J = np.empty((b, 6, 6))
+    J[:, :3, :] = _cross(w, sole[:, None, :] - p).transpose(0, 2, 1)
+    J[:, 3:, :] = w.transpose(0, 2, 1)
+    return _ChainPose(R=R, p=p, w=w, c=c, sole=sole, J=J)
+
+
+def _chain_rates(pose: _ChainPose, qd: np.ndarray, qdd: np.ndarray, a_t: np.ndarray):
+    """Angular velocities and accelerations of the links, accelerations of their COMs and
+    of the sole, for joint speeds qd, accelerations qdd (B, 6) and trunk acceleration a_t."""
+    b = qd.shape[0]
+    omega = np.empty((b, 6, 3))
+    alpha = np.empty((b, 6, 3))
+    acc_c = np.empty((b, 6, 3))
+    om = np.zeros((b, 3))
+    al = np.zeros((b, 3))
+    a_p = np.array(a_t, dtype=float)  # acceleration of the joint origin p_i
+    for i in range(6):
+        if i:
+            d = pose.p[:, i] - pose.p[:, i - 1]
+            a_p = a_p + _cross(al, d) + _cross(om, _cross(om, d))
+        wq = pose.w[:, i] * qd[:, i, None]
+        al = al + pose.w[:, i] * qdd[:, i, None] + _cross(om, wq)
+        om = om + wq
+        r = pose.c[:, i] - pose.p[:, i]
+        acc_c[:, i] = a_p + _cross(al, r) + _cross(om, _cross(om, r))
+        omega[:, i] = om
+        alpha[:, i] = al
+    r = pose.sole - pose.p[:, 5]
+    acc_sole = a_p + _cross(al, r) + _cross(om, _cross(om, r))
+    return omega, alpha, acc_c, acc_sole, al
+
+
+def _com_gain(leg: _LegBodies, pose: _ChainPose, mass: float) -> np.ndarray:
+    """G (B, 3, 6): c_dot = v_t + G qd for this leg's links (module docstring)."""
+    mc = leg.mass[:, None] * pose.c  # (B, 6, 3)
+    below = np.cumsum(mc[:, ::-1], axis=1)[:, ::-1]  # sum over b >= j of m_b c_b
+    m_below = np.cumsum(leg.mass[::-1])[::-1]
+    lever = below - m_below[:, None] * pose.p
+    return (_cross(pose.w, lever) / mass).transpose(0, 2, 1)
+
+
+# -- the vectorised path --------------------------------------------------------------
+
+
+def whole_body_dynamics(
+    robot: Robot,
+    phase: np.ndarray,
+    w: np.ndarray,
+    com: np.ndarray,
+    com_vel: np.ndarray,
+    com_acc: np.ndarray,
+    soles: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    *,
+    t: np.ndarray | None = None,
+    gravity: float = GRAVITY,
+) -> WholeBodyMotion:
+    """The whole-body motion, wrenches and torques of the module docstring, vectorised.
+
+    Args:
+        robot: The robot (free-flyer root).
+        phase: Phase codes (K, N) (``StepSamples.phase``); SSP: the left sole supports.
+        w: Share of the left (support) sole in DSP (K, N) (``support_share``).
+        com, com_vel, com_acc: Planned whole-body COM, velocity, acceleration (K, N, 3).
+        soles: {"left": (pos, vel, acc), "right": (...)} sole centres (K, N, 3).
+        t: Sample times (K, N) [s], for error messages.
+        gravity: g [m/s^2].
+
+    Raises:
+        UnreachablePoseError: a leg cannot reach its sole, or the COM cannot be placed.
+    """
+    bm = body_model(robot)
+    shape = np.shape(phase)
+    bsz = int(np.prod(shape))
+    flat = {k: np.asarray(v, dtype=float).reshape(bsz, 3) for k, v in
+            (("c", com), ("cd", com_vel), ("cdd", com_acc))}  # fmt: skip
+    sole = {n: [np.asarray(a, dtype=float).reshape(bsz, 3) for a in soles[n]] for n in _LEGS}
+    m = bm.mass
+    # 1. Trunk placement: Newton on p_t with A = dc/dp_t.
+    p_t = flat["c"] - bm.upper_com  # exact for massless legs
+    t_flat = None if t is None else np.broadcast_to(t, shape).reshape(bsz)
+    for _ in range(_COM_MAX_ITER):
+        poses, qs = {}, {}
+        for n in _LEGS:
+            qs[n] = _leg_ik(robot, n, p_t, sole[n][0], t_flat)
+            poses[n] = _chain_pose(bm.legs[n], qs[n])
+        res = flat["c"] - _com_world(bm, p_t, poses)
+        if np.abs(res).max() <= 0.1 * COM_TOLERANCE:
+            break
+        A, _, _, _ = _com_matrix(bm, poses)
+        p_t = p_t + np.linalg.solve(A, res[..., None])[..., 0]
+    else:
+        i = int(np.argmax(np.abs(res).max(axis=1)))
+        time = None if t_flat is None else float(t_flat[i])
+        raise UnreachablePoseError("whole body (COM placement)", time,
+                                   residual=float(np.abs(res[i]).max()))  # fmt: skip
+    A, G, Jinv, _ = _com_matrix(bm, poses)
+    # 2. Velocities.
+    rhs = flat["cd"].copy()
+    for n in _LEGS:
+        rhs -= np.einsum("bij,bjk,bk->bi", G[n], Jinv[n][:, :, :3], sole[n][1])
+    v_t = np.linalg.solve(A, rhs[..., None])[..., 0]
+    qd = {n: np.einsum("bij,bj->bi", Jinv[n][:, :, :3], sole[n][1] - v_t) for n in _LEGS}
+    # 3. Accelerations: drift at qdd = 0, a_t = 0, then the constraints.
+    zeros6 = np.zeros((bsz, 6))
+    zeros3 = np.zeros((bsz, 3))
+    rhs = flat["cdd"].copy()
+    qdd0 = {}
+    for n in _LEGS:
+        _, _, acc_c0, acc_s0, al_s0 = _chain_rates(poses[n], qd[n], zeros6, zeros3)
+        drift = np.concatenate([acc_s0, al_s0], axis=1)
+        qdd0[n] = -np.einsum("bij,bj->bi", Jinv[n], drift)
+        rhs -= np.einsum("k,bki->bi", bm.legs[n].mass, acc_c0) / m
+        qdd_sole = np.einsum("bij,bj->bi", Jinv[n][:, :, :3], sole[n][2]) + qdd0[n]
+        rhs -= np.einsum("bij,bj->bi", G[n], qdd_sole)
+    a_t = np.linalg.solve(A, rhs[..., None])[..., 0]
+    qdd = {n: qdd0[n] + np.einsum("bij,bj->bi", Jinv[n][:, :, :3], sole[n][2] - a_t)
+           for n in _LEGS}  # fmt: skip
+    # 4. Inertial wrenches, the total ground wrench (about the world origin) and its split.
+    g_z = np.array([0.0, 0.0, gravity])
+    f_up = bm.upper_mass * (a_t + g_z)
+    c_up = p_t + bm.upper_com
+    F = f_up.copy()
+    M = _cross(c_up, f_up)
+    link = {}
+    for n in _LEGS:
+        leg, pose = bm.legs[n], poses[n]
+        omega, alpha, acc_c, _, _ = _chain_rates(pose, qd[n], qdd[n], a_t)
+        I_w = pose.R @ leg.inertia @ pose.R.transpose(0, 1, 3, 2)
+        f_b = leg.mass[:, None] * (acc_c + g_z)
+        Iw = np.einsum("bkij,bkj->bki", I_w, omega)
+        n_b = np.einsum("bkij,bkj->bki", I_w, alpha) + _cross(omega, Iw)
+        c_b = pose.c + p_t[:, None, :]
+        mom = _cross(c_b, f_b) + n_b  # about the world origin
+        F = F + f_b.sum(axis=1)
+        M = M + mom.sum(axis=1)
+        link[n] = (f_b, mom)
+    com_w = flat["c"]
+    n_com = M - _cross(com_w, F)  # moment about the COM
+    ssp = (np.reshape(phase, bsz) == SSP)[:, None]
+    share = np.where(ssp, 1.0, np.reshape(w, bsz)[:, None])
+    shares = {"left": share, "right": 1.0 - share}
+    wrench, tau = {}, {}
+    for n in _LEGS:
+        s_w = sole[n][0]
+        f_g = shares[n] * F
+        n_g = shares[n] * n_com + _cross(com_w - s_w, f_g)  # about the sole centre
+        wrench[n] = np.concatenate([f_g, n_g], axis=1)
+        # 5. Torques: tau_j = w_j . [(N_j - s x f_g - n_g) - p_j x (F_j - f_g)].
+        f_b, mom = link[n]
+        F_j = np.cumsum(f_b[:, ::-1], axis=1)[:, ::-1]
+        N_j = np.cumsum(mom[:, ::-1], axis=1)[:, ::-1]
+        p_j = poses[n].p + p_t[:, None, :]
+        arm = N_j - (_cross(s_w, f_g) + n_g)[:, None, :]
+        arm = arm - _cross(p_j, F_j - f_g[:, None, :])
+        tau[n] = np.einsum("bki,bki->bk", poses[n].w, arm)
+    zmp = np.stack([-M[:, 1] / F[:, 2], M[:, 0] / F[:, 2]], axis=1)
+    return _assemble(robot, bm, shape, p_t, v_t, a_t, qs, qd, qdd, tau, wrench, zmp, F,
+                     _com_world(bm, p_t, poses))  # fmt: skip
+
+
+def _leg_ik(robot: Robot, name: str, p_t: np.ndarray, sole: np.ndarray, t) -> np.ndarray:
+    """Leg angles (B, 6) for the trunk origin p_t and the sole centre (B, 3), world frame."""
+    zeros = np.zeros_like(sole)
+    motion = leg_motion(robot, name, p_t + robot.com_offset, zeros, sole, zeros, zeros,
+                        method="fast", t=t)  # fmt: skip
+    return motion.q.reshape(-1, 6)
+
+
+def _com_world(bm: BodyModel, p_t: np.ndarray, poses: dict) -> np.ndarray:
+    """Whole-body COM (B, 3) [m] for the trunk origin p_t and the legs' poses."""
+    c = bm.upper_mass * bm.upper_com + bm.mass * p_t
+    for n in _LEGS:
+        c = c + np.einsum("k,bki->bi", bm.legs[n].mass, poses[n].c)
+    return c / bm.mass
+
+
+def _com_matrix(bm: BodyModel, poses: dict):
+    """A (B, 3, 3), G and J^-1 per leg (module docstring)."""
+    A = np.broadcast_to(np.eye(3), (next(iter(poses.values())).J.shape[0], 3, 3)).copy()
+    G, Jinv = {}, {}
+    for n in _LEGS:
+        Jinv[n] = np.linalg.inv(poses[n].J)
+        G[n] = _com_gain(bm.legs[n], poses[n], bm.mass)
+        A -= G[n] @ Jinv[n][:, :, :3]
+    return A, G, Jinv, None
+
+
+def _assemble(robot, bm, shape, p_t, v_t, a_t, qs, qd, qdd, tau, wrench, zmp, F, com):
+    """The :class:`WholeBodyMotion` in (K, N, ...) shapes, Pinocchio's vector order."""
+    model = robot.model
+    bsz = p_t.shape[0]
+    names = leg_joint_names(robot)
+    q_full = np.broadcast_to(bm.q_base, (bsz, model.nq)).copy()
+    v_full = np.zeros((bsz, model.nv))
+    a_full = np.zeros((bsz, model.nv))
+    base = p_t - bm.R_world_root @ bm.trunk_in_root
+    q_full[:, :3] = base
+    q_full[:, 3:7] = pin.Quaternion(bm.R_world_root).coeffs()
+    R_t = bm.R_world_root.T  # world -> root axes: v_full[:3] is the root's local velocity
+    v_full[:, :3] = v_t @ R_t.T
+    a_full[:, :3] = a_t @ R_t.T
+    cols = {}
+    for n in _LEGS:
+        leg = bm.legs[n]
+        q_full[:, list(leg.q_cols)] = qs[n]
+        v_full[:, list(leg.v_cols)] = qd[n]
+        a_full[:, list(leg.v_cols)] = qdd[n]
+        for i, jn in enumerate(robot.legs[n].joint_names):
+            cols[jn] = (n, i)
+
+    def joints(d):
+        return np.stack([d[cols[j][0]][:, cols[j][1]] for j in names], axis=1)
+
+    def r(x, *tail):
+        return x.reshape(*shape, *tail)
+
+    return WholeBodyMotion(
+        joint_names=names,
+        q_full=r(q_full, model.nq),
+        v_full=r(v_full, model.nv),
+        a_full=r(a_full, model.nv),
+        trunk=r(p_t, 3),
+        base=r(base, 3),
+        com=r(com, 3),
+        q=r(joints(qs), 12),
+        qd=r(joints(qd), 12),
+        qdd=r(joints(qdd), 12),
+        tau=r(joints(tau), 12),
+        wrench_left=r(wrench["left"], 6),
+        wrench_right=r(wrench["right"], 6),
+        zmp=r(zmp, 2),
+        total_force=r(F, 3),
+    )
+
+
+# -- the per-sample reference (Pinocchio) ------------------------------------------------
+
+
+def reference_dynamics(
+    robot: Robot,
+    phase: np.ndarray,
+    w: np.ndarray,
+    com: np.ndarray,
+    com_vel: np.ndarray,
+    com_acc: np.ndarray,
+    soles: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    *,
+    gravity: float = GRAVITY,
+) -> WholeBodyMotion:
+    """The same as :func:`whole_body_dynamics`, one sample at a time with Pinocchio's API.
+
+    Per sample: Newton on the trunk position with the legs solved by
+    :func:`gaitplan.robot.kinematics.solve_ik` and the step from the 15x15
+    system [J_left; J_right; J_com] (columns: the root's linear velocity and
+    the 12 leg joints; LOCAL_WORLD_ALIGNED frame Jacobians,
+    ``jacobianCenterOfMass``); v and a from the same system, the drifts from
+    ``forwardKinematics(q, v, 0)``, ``getFrameClassicalAcceleration`` and
+    ``centerOfMass(q, v, 0)``; the total wrench from the base rows of
+    ``rnea(q, v, a)``; tau = rnea[legs] - sum J_i^T f_i.
+    """
+    from gaitplan.robot.kinematics import seed_angles, solve_ik
+
+    model = pin.Model(robot.model)
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -gravity, 0.0, 0.0, 0.0]))
+    data = model.createData()
+    bm = body_model(robot)
+    shape = np.shape(phase)
+    bsz = int(np.prod(shape))
+    c_all = np.asarray(com, dtype=float).reshape(bsz, 3)
+    cd_all = np.asarray(com_vel, dtype=float).reshape(bsz, 3)
+    cdd_all = np.asarray(com_acc, dtype=float).reshape(bsz, 3)
+    sl = {n: [np.asarray(a, dtype=float).reshape(bsz, 3) for a in soles[n]] for n in _LEGS}
+    ph = np.reshape(phase, bsz)
+    ww = np.reshape(w, bsz)
+    legs = {n: robot.legs[n] for n in _LEGS}
+    cols = [0, 1, 2] + [i for n in _LEGS for i in legs[n].v_idx]
+    R_wr = bm.R_world_root
+    out = {k: [] for k in ("q", "v", "a", "tau", "wl", "wr", "zmp", "F", "com")}
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for b in range(bsz):
+        q = bm.q_base.copy()
+        for n in _LEGS:
+            q[list(legs[n].q_idx)] = seed_angles(robot, legs[n])
+        x = c_all[b] - bm.upper_com + robot.com_offset  # the trunk-COM frame's position
+        soles_b = {n: sl[n][0][b] for n in _LEGS}
+        for _ in range(_COM_MAX_ITER):
+            q = solve_ik(robot, x, soles_b, q)
+            res = c_all[b] - pin.centerOfMass(model, data, q)
+            if np.abs(res).max() <= 0.1 * COM_TOLERANCE:
+                break
+            Amat = _constraint_matrix(model, data, q, legs, cols)
+            u = np.linalg.solve(Amat, np.concatenate([np.zeros(12), res]))
+            x = x + R_wr @ u[:3]
+        else:
+            raise UnreachablePoseError("whole body (COM placement)", None,
+                                       residual=float(np.abs(res).max()))  # fmt: skip
+        Amat = _constraint_matrix(model, data, q, legs, cols)
+        rhs = np.concatenate([sl["left"][1][b], np.zeros(3), sl["right"][1][b], np.zeros(3),
+                              cd_all[b]])  # fmt: skip
+        u = np.linalg.solve(Amat, rhs)
+        v = np.zeros(model.nv)
+        v[cols] = u
+        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        drift = []
+        for n in _LEGS:
+            acc = pin.getFrameClassicalAcceleration(model, data, legs[n].sole_frame, LWA)
+            drift += [sl[n][2][b] - acc.linear, -acc.angular]
+        pin.centerOfMass(model, data, q, v, np.zeros(model.nv))
+        drift.append(cdd_all[b] - data.acom[0])
+        u = np.linalg.solve(Amat, np.concatenate(drift))
+        a = np.zeros(model.nv)
+        a[cols] = u
+        tau_full = pin.rnea(model, data, q, v, a).copy()
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        T_root = data.oMi[1]
+        f_w = T_root.rotation @ tau_full[:3]
+        M_O = T_root.rotation @ tau_full[3:6] + np.cross(T_root.translation, f_w)
+        c = c_all[b]
+        n_com = M_O - np.cross(c, f_w)
+        share = 1.0 if ph[b] == SSP else ww[b]
+        gen = tau_full.copy()
+        wrench = {}
+        for n, s in (("left", share), ("right", 1.0 - share)):
+            s_pos = data.oMf[legs[n].sole_frame].translation
+            f_g = s * f_w
+            n_g = s * n_com + np.cross(c - s_pos, f_g)
+            wrench[n] = np.concatenate([f_g, n_g])
+            J = pin.getFrameJacobian(model, data, legs[n].sole_frame, LWA)
+            gen -= J.T @ wrench[n]
+        out["q"].append(q)
+        out["v"].append(v)
+        out["a"].append(a)
+        out["tau"].append(gen)
+        out["wl"].append(wrench["left"])
+        out["wr"].append(wrench["right"])
+        out["zmp"].append([-M_O[1] / f_w[2], M_O[0] / f_w[2]])
+        out["F"].append(f_w)
+        out["com"].append(pin.centerOfMass(model, data, q))
+    q_full, v_full, a_full, gen = (np.array(out[k]) for k in ("q", "v", "a", "tau"))
+    names = leg_joint_names(robot)
+    idx_q = [model.joints[model.getJointId(j)].idx_q for j in names]
+    idx_v = [model.joints[model.getJointId(j)].idx_v for j in names]
+    trunk = q_full[:, :3] + bm.trunk_in_root @ R_wr.T
+
+    def r(x, *tail):
+        return np.asarray(x).reshape(*shape, *tail)
+
+    return WholeBodyMotion(
+        joint_names=names,
+        q_full=r(q_full, model.nq),
+        v_full=r(v_full, model.nv),
+        a_full=r(a_full, model.nv),
+        trunk=r(trunk, 3),
+        base=r(q_full[:, :3], 3),
+        com=r(out["com"], 3),
+        q=r(q_full[:, idx_q], 12),
+        qd=r(v_full[:, idx_v], 12),
+        qdd=r(a_full[:, idx_v], 12),
+        tau=r(gen[:, idx_v], 12),
+        wrench_left=r(out["wl"], 6),
+        wrench_right=r(out["wr"], 6),
+        zmp=r(out["zmp"], 2),
+        total_force=r(out["F"], 3),
+    )
+
+
+def _constraint_matrix(model, data, q, legs, cols) -> np.ndarray:
+    """[J_sole_left; J_sole_right; J_com] (15, 15) on the columns ``cols`` of v."""
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    rows = [pin.getFrameJacobian(model, data, legs[n].sole_frame, LWA)[:, cols] for n in _LEGS]
+    rows.append(pin.jacobianCenterOfMass(model, data, q)[:, cols])
+    return np.vstack(rows)
