@@ -98,6 +98,8 @@ class BodyModel:
         R_world_root: Rotation of the root frame when the trunk is upright.
         trunk_in_root: Position of the trunk frame in the root frame [m].
         q_base: The configuration (nq,) used for the joints outside the legs.
+        reference_com: Whole-body COM in the trunk frame in the reference
+            configuration (the upper body's COM when the legs are massless) [m].
     """
 
     mass: float
@@ -108,6 +110,7 @@ class BodyModel:
     R_world_root: np.ndarray
     trunk_in_root: np.ndarray
     q_base: np.ndarray
+    reference_com: np.ndarray
 
 
 def body_model(robot: Robot) -> BodyModel:
@@ -161,15 +164,18 @@ def _build_body_model(robot: Robot) -> BodyModel:
             v_cols=tuple(leg.v_idx),
         )
     T_trunk_root = model.frames[robot.trunk_frame].placement.inverse()
+    leg_mass = float(sum(Y.mass for Y in links.values()))
+    ref_com = T_world_trunk.actInv(pin.centerOfMass(model, data, q))
     return BodyModel(
         mass=float(upper.mass + sum(Y.mass for Y in links.values())),
         upper_mass=float(upper_t.mass),
         upper_com=upper_t.lever.copy(),
         legs=legs,
-        leg_mass=float(sum(Y.mass for Y in links.values())),
+        leg_mass=leg_mass,
         R_world_root=T_trunk_root.rotation.copy(),
         trunk_in_root=model.frames[robot.trunk_frame].placement.translation.copy(),
         q_base=q,
+        reference_com=upper_t.lever.copy() if leg_mass == 0.0 else ref_com,
     )
 
 
@@ -217,87 +223,254 @@ def leg_joint_names(robot: Robot) -> tuple[str, ...]:
     return tuple(j for j in robot.joint_names if j in leg_joints)
 
 
-# -- vectorised chain kinematics --------------------------------------------------
+# -- vectorised chain kinematics (batch-last: vectors (3, B), matrices (r, c, B)) ----------
+#
+# Small stacked matrices are slow in numpy's matmul and LAPACK (microseconds per 3x3 or
+# 6x6); with the batch axis last every product below is a few whole-array operations.
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b over the last axis (faster than np.cross on small trailing axes)."""
+    """a x b for vectors (3, B)."""
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
     return out
+
+
+def _matvec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R v for R (3, 3, B) and v (3, B) or a constant (3,)."""
+    v = v if v.ndim == 2 else v[:, None]
+    return R[:, 0] * v[0] + R[:, 1] * v[1] + R[:, 2] * v[2]
+
+
+def _tmatvec(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R^T v for R (3, 3, B) and v (3, B)."""
+    return R[0] * v[0] + R[1] * v[1] + R[2] * v[2]
+
+
+def _rmul_const(R: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """R M for R (3, 3, B) and a constant M (3, 3), skipping M's zeros."""
+    out = np.zeros_like(R)
+    for j in range(3):
+        for k in range(3):
+            if M[j, k] != 0.0:
+                out[:, k] += R[:, j] * M[j, k]
+    return out
+
+
+def _const_matvec(M: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """M v for a constant M (3, 3) and v (3, B), skipping M's zeros."""
+    out = np.zeros_like(v)
+    for i in range(3):
+        for j in range(3):
+            if M[i, j] != 0.0:
+                out[i] += M[i, j] * v[j]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class _LU:
+    """LU factors of B matrices (n, n, B) with one row order for all (see :func:`_lu`)."""
+
+    perm: np.ndarray  # (n,) row order
+    LU: np.ndarray  # (n, n, B): U on and above the diagonal, L's multipliers below
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """x with A x = rhs for rhs (n, B) or (n, r, B)."""
+        n = self.LU.shape[0]
+        LU = self.LU if rhs.ndim == 2 else self.LU[:, :, None]
+        y = rhs[self.perm].copy()
+        for k in range(n):
+            for r in range(k + 1, n):
+                y[r] -= LU[r, k] * y[k]
+        for k in range(n - 1, -1, -1):
+            for j in range(k + 1, n):
+                y[k] -= LU[k, j] * y[j]
+            y[k] /= LU[k, k]
+        return y
+
+
+#: Smallest pivot of the shared row order, relative to the matrix's largest entry,
+#: before :func:`_lu` falls back to pivoting each matrix.
+_PIVOT_RATIO = 1e-6
+
+
+def _lu(A: np.ndarray) -> _LU:
+    """LU factors of A (n, n, B) with partial pivoting.
+
+    The matrices of one leg along a step are alike, so the row order that partial
+    pivoting picks for the first serves all of them (no per-matrix swaps: every step is
+    a whole-array operation); where it would give a pivot below 1e-6 of a matrix's
+    largest entry, each matrix gets its own order (swaps by selection).
+    """
+    n = A.shape[0]
+    # row order of partial pivoting on the first matrix
+    M0 = A[:, :, 0].copy()
+    order = list(range(n))
+    for k in range(n):
+        r = k + int(np.argmax(np.abs(M0[k:, k])))
+        M0[[k, r]] = M0[[r, k]]
+        order[k], order[r] = order[r], order[k]
+        M0[k + 1 :, k:] -= np.outer(M0[k + 1 :, k] / M0[k, k], M0[k, k:])
+    perm = np.array(order)
+    LU = A[perm].copy()
+    for k in range(n):
+        for r in range(k + 1, n):
+            LU[r, k] /= LU[k, k]
+            LU[r, k + 1 :] -= LU[r, k] * LU[k, k + 1 :]
+    scale = np.abs(A).max(axis=(0, 1))
+    if (np.abs(LU[np.arange(n), np.arange(n)]) >= _PIVOT_RATIO * scale).all():
+        return _LU(perm, LU)
+    return _lu_pivoting(A)
+
+
+def _lu_pivoting(A: np.ndarray) -> _LU:
+    """:func:`_lu` with each matrix's own row order, as the inverse's factors."""
+    n = A.shape[0]
+    inv = _solve_pivoting(A, np.broadcast_to(np.eye(n)[:, :, None], A.shape))
+    # the inverse's "LU": identity order, L = I, U = A^-1 applied as a full matrix
+    return _InverseLU(np.arange(n), inv)
+
+
+@dataclass(frozen=True, eq=False)
+class _InverseLU(_LU):
+    """:class:`_LU` holding the inverse itself (the pivoting fallback)."""
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        inv = self.LU
+        if rhs.ndim == 2:
+            return (inv * rhs[None]).sum(axis=1)
+        return np.einsum("ijb,jrb->irb", inv, rhs)
+
+
+def _solve_pivoting(A: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """x with A x = rhs for A (n, n, B), rhs (n, r, B): Gaussian elimination with partial
+    pivoting per matrix (the row swaps as selections)."""
+    n = A.shape[0]
+    M = np.concatenate([A, rhs], axis=1)
+    for k in range(n):
+        for r in range(k + 1, n):  # running maximum of |M[., k]| into row k
+            swap = np.abs(M[r, k]) > np.abs(M[k, k])
+            if swap.any():
+                top = np.where(swap, M[r], M[k])
+                M[r] = np.where(swap, M[k], M[r])
+                M[k] = top
+        for r in range(k + 1, n):
+            M[r, k:] -= (M[r, k] / M[k, k]) * M[k, k:]
+    x = np.empty_like(rhs)
+    for k in range(n - 1, -1, -1):
+        acc = M[k, n:].copy()
+        for j in range(k + 1, n):
+            acc -= M[k, j] * x[j]
+        x[k] = acc / M[k, k]
+    return x
+
+
+def _solve3(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with A x = b for A (3, 3, B), b (3, B) (Cramer's rule)."""
+    c0 = _cross(A[:, 1], A[:, 2])
+    c1 = _cross(A[:, 2], A[:, 0])
+    c2 = _cross(A[:, 0], A[:, 1])
+    det = (A[:, 0] * c0).sum(axis=0)
+    return np.stack([(c0 * b).sum(0), (c1 * b).sum(0), (c2 * b).sum(0)]) / det
 
 
 @dataclass(frozen=True, eq=False)
 class _ChainPose:
     """A leg's links at B samples, world-aligned axes, relative to the trunk origin."""
 
-    R: np.ndarray  # (B, 6, 3, 3) link frames
-    p: np.ndarray  # (B, 6, 3) joint origins [m]
-    w: np.ndarray  # (B, 6, 3) joint axes
-    c: np.ndarray  # (B, 6, 3) link COMs [m]
-    sole: np.ndarray  # (B, 3) sole centre [m]
-    J: np.ndarray  # (B, 6, 6) sole Jacobian [w x (s - p); w]
+    R: list  # 6 link frames (3, 3, B)
+    p: np.ndarray  # (6, 3, B) joint origins [m]
+    w: np.ndarray  # (6, 3, B) joint axes
+    c: np.ndarray  # (6, 3, B) link COMs [m]
+    sole: np.ndarray  # (3, B) sole centre [m]
+    J: np.ndarray  # (6, 6, B) sole Jacobian: column j = [w_j x (s - p_j); w_j]
+
+
+def _rotate(R: np.ndarray, axis: np.ndarray, s: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """R exp(q [axis]x) for R (3, 3, B), sin q and cos q (B,) (Rodrigues; an axis along
+    +-x, y or z is a rotation of two of R's columns)."""
+    k = int(np.argmax(np.abs(axis)))
+    if abs(abs(axis[k]) - 1.0) < 1e-15:
+        i, j = (k + 1) % 3, (k + 2) % 3
+        s = s * np.sign(axis[k])
+        out = R.copy()
+        out[:, i] = c * R[:, i] + s * R[:, j]
+        out[:, j] = c * R[:, j] - s * R[:, i]
+        return out
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return R + s * _rmul_const(R, K) + (1.0 - c) * _rmul_const(R, K @ K)
 
 
 def _chain_pose(leg: _LegBodies, q: np.ndarray) -> _ChainPose:
-    b = q.shape[0]
-    R = np.empty((b, 6, 3, 3))
-    p = np.empty((b, 6, 3))
-    s, c1 = np.sin(q), 1.0 - np.cos(q)
-    Rp = np.broadcast_to(np.eye(3), (b, 3, 3))
-    pp = np.zeros((b, 3))
+    """Forward kinematics of the chain for leg angles q (6, B)."""
+    b = q.shape[1]
+    sin, cos = np.sin(q), np.cos(q)
+    p = np.empty((6, 3, b))
+    w = np.empty((6, 3, b))
+    c = np.empty((6, 3, b))
+    Rs = []
+    R = None
     for i in range(6):
-        pp = pp + Rp @ leg.pos[i] if i else np.broadcast_to(leg.pos[0], (b, 3))
-        Rj = Rp @ leg.rot[i]
-        Rq = s[:, i, None, None] * leg.skew[i] + c1[:, i, None, None] * leg.skew2[i]
-        Rq += np.eye(3)
-        Rp = Rj @ Rq
-        R[:, i] = Rp
-        p[:, i] = pp
-    w = np.einsum("bkij,kj->bki", R, leg.axes)
-    c = p + np.einsum("bkij,kj->bki", R, leg.com)
-    sole = p[:, 5] + R[:, 5] @ leg.sole_pos
-    J = np.empty((b, 6, 6))
-    J[:, :3, :] = _cross(w, sole[:, None, :] - p).transpose(0, 2, 1)
-    J[:, 3:, :] = w.transpose(0, 2, 1)
-    return _ChainPose(R=R, p=p, w=w, c=c, sole=sole, J=J)
+        if i == 0:
+            p[0] = leg.pos[0][:, None]
+            R = np.broadcast_to(leg.rot[0][:, :, None], (3, 3, b))
+        else:
+            p[i] = p[i - 1] + _matvec(R, leg.pos[i])
+            if not (leg.rot[i] == np.eye(3)).all():
+                R = _rmul_const(R, leg.rot[i])
+        R = _rotate(R, leg.axes[i], sin[i], cos[i])
+        Rs.append(R)
+        w[i] = _matvec(R, leg.axes[i])
+        c[i] = p[i] + _matvec(R, leg.com[i])
+    sole = p[5] + _matvec(R, leg.sole_pos)
+    J = np.empty((6, 6, b))
+    for j in range(6):
+        J[:3, j] = _cross(w[j], sole - p[j])
+        J[3:, j] = w[j]
+    return _ChainPose(R=Rs, p=p, w=w, c=c, sole=sole, J=J)
 
 
 def _chain_rates(pose: _ChainPose, qd: np.ndarray, qdd: np.ndarray, a_t: np.ndarray):
-    """Angular velocities and accelerations of the links, accelerations of their COMs and
-    of the sole, for joint speeds qd, accelerations qdd (B, 6) and trunk acceleration a_t."""
-    b = qd.shape[0]
-    omega = np.empty((b, 6, 3))
-    alpha = np.empty((b, 6, 3))
-    acc_c = np.empty((b, 6, 3))
-    om = np.zeros((b, 3))
-    al = np.zeros((b, 3))
+    """Link angular velocities, accelerations and COM accelerations, and the sole's linear
+    and angular acceleration, for joint speeds qd and accelerations qdd (6, B) and the trunk
+    acceleration a_t (3, B) (recursion from the trunk, which does not rotate)."""
+    b = qd.shape[1]
+    omega = np.empty((6, 3, b))
+    alpha = np.empty((6, 3, b))
+    acc_c = np.empty((6, 3, b))
+    om = np.zeros((3, b))
+    al = np.zeros((3, b))
     a_p = np.array(a_t, dtype=float)  # acceleration of the joint origin p_i
     for i in range(6):
         if i:
-            d = pose.p[:, i] - pose.p[:, i - 1]
+            d = pose.p[i] - pose.p[i - 1]
             a_p = a_p + _cross(al, d) + _cross(om, _cross(om, d))
-        wq = pose.w[:, i] * qd[:, i, None]
-        al = al + pose.w[:, i] * qdd[:, i, None] + _cross(om, wq)
+        wq = pose.w[i] * qd[i]
+        al = al + pose.w[i] * qdd[i] + _cross(om, wq)
         om = om + wq
-        r = pose.c[:, i] - pose.p[:, i]
-        acc_c[:, i] = a_p + _cross(al, r) + _cross(om, _cross(om, r))
-        omega[:, i] = om
-        alpha[:, i] = al
-    r = pose.sole - pose.p[:, 5]
+        r = pose.c[i] - pose.p[i]
+        acc_c[i] = a_p + _cross(al, r) + _cross(om, _cross(om, r))
+        omega[i] = om
+        alpha[i] = al
+    r = pose.sole - pose.p[5]
     acc_sole = a_p + _cross(al, r) + _cross(om, _cross(om, r))
     return omega, alpha, acc_c, acc_sole, al
 
 
 def _com_gain(leg: _LegBodies, pose: _ChainPose, mass: float) -> np.ndarray:
-    """G (B, 3, 6): c_dot = v_t + G qd for this leg's links (module docstring)."""
-    mc = leg.mass[:, None] * pose.c  # (B, 6, 3)
-    below = np.cumsum(mc[:, ::-1], axis=1)[:, ::-1]  # sum over b >= j of m_b c_b
+    """G (3, 6, B): c_dot = v_t + G qd for this leg's links (module docstring)."""
+    mc = leg.mass[:, None, None] * pose.c
+    below = np.cumsum(mc[::-1], axis=0)[::-1]  # sum over b >= j of m_b c_b
     m_below = np.cumsum(leg.mass[::-1])[::-1]
-    lever = below - m_below[:, None] * pose.p
-    return (_cross(pose.w, lever) / mass).transpose(0, 2, 1)
+    lever = below - m_below[:, None, None] * pose.p
+    return np.stack([_cross(pose.w[j], lever[j]) for j in range(6)], axis=1) / mass
+
+
+def _gmul(G: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """G x for G (3, 6, B) and x (6, B)."""
+    return (G * x[None]).sum(axis=1)
 
 
 # -- the vectorised path --------------------------------------------------------------
@@ -332,165 +505,176 @@ def whole_body_dynamics(
     bm = body_model(robot)
     shape = np.shape(phase)
     bsz = int(np.prod(shape))
-    flat = {k: np.asarray(v, dtype=float).reshape(bsz, 3) for k, v in
-            (("c", com), ("cd", com_vel), ("cdd", com_acc))}  # fmt: skip
-    sole = {n: [np.asarray(a, dtype=float).reshape(bsz, 3) for a in soles[n]] for n in _LEGS}
-    m = bm.mass
-    # 1. Trunk placement: Newton on p_t with A = dc/dp_t.
-    p_t = flat["c"] - bm.upper_com  # exact for massless legs
+
+    def vec(a):
+        return np.ascontiguousarray(np.asarray(a, dtype=float).reshape(bsz, 3).T)
+
+    c_plan, cd_plan, cdd_plan = vec(com), vec(com_vel), vec(com_acc)
+    sole = {n: [vec(a) for a in soles[n]] for n in _LEGS}
     t_flat = None if t is None else np.broadcast_to(t, shape).reshape(bsz)
+    m = bm.mass
+    upper_com = bm.upper_com[:, None]
+    # 1. Trunk placement: Newton on p_t with A = dc/dp_t, from the reference posture's COM.
+    p_t = c_plan - bm.reference_com[:, None]  # exact for massless legs
+    A = None
     for _ in range(_COM_MAX_ITER):
-        poses, qs = {}, {}
-        for n in _LEGS:
-            qs[n] = _leg_ik(robot, n, p_t, sole[n][0], t_flat)
-            poses[n] = _chain_pose(bm.legs[n], qs[n])
-        res = flat["c"] - _com_world(bm, p_t, poses)
-        if np.abs(res).max() <= 0.1 * COM_TOLERANCE:
+        qs = {n: _leg_ik(robot, n, p_t, sole[n][0], t_flat) for n in _LEGS}
+        poses = {n: _chain_pose(bm.legs[n], qs[n]) for n in _LEGS}
+        res = c_plan - _com_world(bm, p_t, poses)
+        worst = np.abs(res).max()
+        if worst <= 0.01 * COM_TOLERANCE:
             break
-        A, _, _, _ = _com_matrix(bm, poses)
-        p_t = p_t + np.linalg.solve(A, res[..., None])[..., 0]
+        if A is None or worst > 1e3 * COM_TOLERANCE:  # near the root, reuse the last A
+            A = _com_matrix(bm, poses)[0]
+        p_t = p_t + _solve3(A, res)
     else:
-        i = int(np.argmax(np.abs(res).max(axis=1)))
+        i = int(np.argmax(np.abs(res).max(axis=0)))
         time = None if t_flat is None else float(t_flat[i])
         raise UnreachablePoseError("whole body (COM placement)", time,
-                                   residual=float(np.abs(res[i]).max()))  # fmt: skip
-    A, G, Jinv, _ = _com_matrix(bm, poses)
-    # 2. Velocities.
-    rhs = flat["cd"].copy()
+                                   residual=float(np.abs(res[:, i]).max()))  # fmt: skip
+    # 2.-3. Velocities and accelerations from the constraints (module docstring), with
+    # J^-1 of each leg at the placed pose.
+    zeros3 = np.zeros((3, bsz))
+    A, G, lu, H = _com_matrix(bm, poses)
+    rhs = cd_plan.copy()
     for n in _LEGS:
-        rhs -= np.einsum("bij,bjk,bk->bi", G[n], Jinv[n][:, :, :3], sole[n][1])
-    v_t = np.linalg.solve(A, rhs[..., None])[..., 0]
-    qd = {n: np.einsum("bij,bj->bi", Jinv[n][:, :, :3], sole[n][1] - v_t) for n in _LEGS}
-    # 3. Accelerations: drift at qdd = 0, a_t = 0, then the constraints.
-    zeros6 = np.zeros((bsz, 6))
-    zeros3 = np.zeros((bsz, 3))
-    rhs = flat["cdd"].copy()
+        rhs -= _gmul(G[n], _hmul(H[n], sole[n][1]))
+    v_t = _solve3(A, rhs)
+    qd = {n: _hmul(H[n], sole[n][1] - v_t) for n in _LEGS}
+    rhs = cdd_plan.copy()
     qdd0 = {}
     for n in _LEGS:
-        _, _, acc_c0, acc_s0, al_s0 = _chain_rates(poses[n], qd[n], zeros6, zeros3)
-        drift = np.concatenate([acc_s0, al_s0], axis=1)
-        qdd0[n] = -np.einsum("bij,bj->bi", Jinv[n], drift)
-        rhs -= np.einsum("k,bki->bi", bm.legs[n].mass, acc_c0) / m
-        qdd_sole = np.einsum("bij,bj->bi", Jinv[n][:, :, :3], sole[n][2]) + qdd0[n]
-        rhs -= np.einsum("bij,bj->bi", G[n], qdd_sole)
-    a_t = np.linalg.solve(A, rhs[..., None])[..., 0]
-    qdd = {n: qdd0[n] + np.einsum("bij,bj->bi", Jinv[n][:, :, :3], sole[n][2] - a_t)
-           for n in _LEGS}  # fmt: skip
+        _, _, acc_c0, acc_s0, al_s0 = _chain_rates(poses[n], qd[n], np.zeros((6, bsz)), zeros3)
+        qdd0[n] = -lu[n].solve(np.concatenate([acc_s0, al_s0]))
+        rhs -= (bm.legs[n].mass[:, None, None] * acc_c0).sum(axis=0) / m
+        rhs -= _gmul(G[n], _hmul(H[n], sole[n][2]) + qdd0[n])
+    a_t = _solve3(A, rhs)
+    qdd = {n: qdd0[n] + _hmul(H[n], sole[n][2] - a_t) for n in _LEGS}
     # 4. Inertial wrenches, the total ground wrench (about the world origin) and its split.
-    g_z = np.array([0.0, 0.0, gravity])
+    g_z = np.array([0.0, 0.0, gravity])[:, None]
     f_up = bm.upper_mass * (a_t + g_z)
-    c_up = p_t + bm.upper_com
     F = f_up.copy()
-    M = _cross(c_up, f_up)
+    M = _cross(p_t + upper_com, f_up)
     link = {}
     for n in _LEGS:
         leg, pose = bm.legs[n], poses[n]
         omega, alpha, acc_c, _, _ = _chain_rates(pose, qd[n], qdd[n], a_t)
-        I_w = pose.R @ leg.inertia @ pose.R.transpose(0, 1, 3, 2)
-        f_b = leg.mass[:, None] * (acc_c + g_z)
-        Iw = np.einsum("bkij,bkj->bki", I_w, omega)
-        n_b = np.einsum("bkij,bkj->bki", I_w, alpha) + _cross(omega, Iw)
-        c_b = pose.c + p_t[:, None, :]
-        mom = _cross(c_b, f_b) + n_b  # about the world origin
-        F = F + f_b.sum(axis=1)
-        M = M + mom.sum(axis=1)
+        f_b = leg.mass[:, None, None] * (acc_c + g_z)
+        mom = np.empty_like(f_b)
+        for i in range(6):
+            R = pose.R[i]
+            om_l, al_l = _tmatvec(R, omega[i]), _tmatvec(R, alpha[i])
+            inertia = leg.inertia[i]
+            n_l = _const_matvec(inertia, al_l) + _cross(om_l, _const_matvec(inertia, om_l))
+            mom[i] = _cross(pose.c[i] + p_t, f_b[i]) + _matvec(R, n_l)  # about the origin
+        F = F + f_b.sum(axis=0)
+        M = M + mom.sum(axis=0)
         link[n] = (f_b, mom)
-    com_w = flat["c"]
-    n_com = M - _cross(com_w, F)  # moment about the COM
-    ssp = (np.reshape(phase, bsz) == SSP)[:, None]
-    share = np.where(ssp, 1.0, np.reshape(w, bsz)[:, None])
+    n_com = M - _cross(c_plan, F)  # moment about the COM
+    ssp = np.reshape(phase, bsz) == SSP
+    share = np.where(ssp, 1.0, np.reshape(w, bsz))
     shares = {"left": share, "right": 1.0 - share}
     wrench, tau = {}, {}
     for n in _LEGS:
         s_w = sole[n][0]
         f_g = shares[n] * F
-        n_g = shares[n] * n_com + _cross(com_w - s_w, f_g)  # about the sole centre
-        wrench[n] = np.concatenate([f_g, n_g], axis=1)
+        n_g = shares[n] * n_com + _cross(c_plan - s_w, f_g)  # about the sole centre
+        wrench[n] = np.concatenate([f_g, n_g])
         # 5. Torques: tau_j = w_j . [(N_j - s x f_g - n_g) - p_j x (F_j - f_g)].
         f_b, mom = link[n]
-        F_j = np.cumsum(f_b[:, ::-1], axis=1)[:, ::-1]
-        N_j = np.cumsum(mom[:, ::-1], axis=1)[:, ::-1]
-        p_j = poses[n].p + p_t[:, None, :]
-        arm = N_j - (_cross(s_w, f_g) + n_g)[:, None, :]
-        arm = arm - _cross(p_j, F_j - f_g[:, None, :])
-        tau[n] = np.einsum("bki,bki->bk", poses[n].w, arm)
-    zmp = np.stack([-M[:, 1] / F[:, 2], M[:, 0] / F[:, 2]], axis=1)
+        F_j = np.cumsum(f_b[::-1], axis=0)[::-1]
+        N_j = np.cumsum(mom[::-1], axis=0)[::-1]
+        ground = _cross(s_w, f_g) + n_g
+        tau[n] = np.empty((6, bsz))
+        for j in range(6):
+            arm = N_j[j] - ground - _cross(poses[n].p[j] + p_t, F_j[j] - f_g)
+            tau[n][j] = (poses[n].w[j] * arm).sum(axis=0)
+    zmp = np.stack([-M[1] / F[2], M[0] / F[2]])
     return _assemble(robot, bm, shape, p_t, v_t, a_t, qs, qd, qdd, tau, wrench, zmp, F,
                      _com_world(bm, p_t, poses))  # fmt: skip
 
 
+def _hmul(H: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """H v for H (6, 3, B) and v (3, B)."""
+    return H[:, 0] * v[0] + H[:, 1] * v[1] + H[:, 2] * v[2]
+
+
 def _leg_ik(robot: Robot, name: str, p_t: np.ndarray, sole: np.ndarray, t) -> np.ndarray:
-    """Leg angles (B, 6) for the trunk origin p_t and the sole centre (B, 3), world frame."""
-    zeros = np.zeros_like(sole)
-    motion = leg_motion(robot, name, p_t + robot.com_offset, zeros, sole, zeros, zeros,
-                        method="fast", t=t)  # fmt: skip
-    return motion.q.reshape(-1, 6)
+    """Leg angles (6, B) for the trunk origin p_t and the sole centre (3, B), world frame."""
+    zeros = np.zeros((p_t.shape[1], 3))
+    motion = leg_motion(robot, name, (p_t.T + robot.com_offset)[None], zeros, sole.T[None],
+                        zeros, zeros, method="fast", t=None if t is None else t[None])  # fmt: skip
+    return np.ascontiguousarray(motion.q[0].T)
 
 
 def _com_world(bm: BodyModel, p_t: np.ndarray, poses: dict) -> np.ndarray:
-    """Whole-body COM (B, 3) [m] for the trunk origin p_t and the legs' poses."""
-    c = bm.upper_mass * bm.upper_com + bm.mass * p_t
+    """Whole-body COM (3, B) [m] for the trunk origin p_t and the legs' poses."""
+    c = (bm.upper_mass * bm.upper_com)[:, None] + bm.mass * p_t
     for n in _LEGS:
-        c = c + np.einsum("k,bki->bi", bm.legs[n].mass, poses[n].c)
+        c = c + (bm.legs[n].mass[:, None, None] * poses[n].c).sum(axis=0)
     return c / bm.mass
 
 
 def _com_matrix(bm: BodyModel, poses: dict):
-    """A (B, 3, 3), G and J^-1 per leg (module docstring)."""
-    A = np.broadcast_to(np.eye(3), (next(iter(poses.values())).J.shape[0], 3, 3)).copy()
-    G, Jinv = {}, {}
+    """A = dc/dp_t (3, 3, B), and per leg G, the LU factors of J and H = J^-1[:, :3]."""
+    b = poses["left"].J.shape[2]
+    A = np.broadcast_to(np.eye(3)[:, :, None], (3, 3, b)).copy()
+    eye = np.broadcast_to(np.eye(6)[:, :3, None], (6, 3, b))
+    G, lu, H = {}, {}, {}
     for n in _LEGS:
-        Jinv[n] = np.linalg.inv(poses[n].J)
+        lu[n] = _lu(poses[n].J)
+        H[n] = lu[n].solve(eye)
         G[n] = _com_gain(bm.legs[n], poses[n], bm.mass)
-        A -= G[n] @ Jinv[n][:, :, :3]
-    return A, G, Jinv, None
+        for j in range(6):
+            A -= G[n][:, j, None] * H[n][j, None]
+    return A, G, lu, H
 
 
 def _assemble(robot, bm, shape, p_t, v_t, a_t, qs, qd, qdd, tau, wrench, zmp, F, com):
     """The :class:`WholeBodyMotion` in (K, N, ...) shapes, Pinocchio's vector order."""
     model = robot.model
-    bsz = p_t.shape[0]
+    bsz = p_t.shape[1]
     names = leg_joint_names(robot)
     q_full = np.broadcast_to(bm.q_base, (bsz, model.nq)).copy()
     v_full = np.zeros((bsz, model.nv))
     a_full = np.zeros((bsz, model.nv))
-    base = p_t - bm.R_world_root @ bm.trunk_in_root
+    base = p_t.T - bm.R_world_root @ bm.trunk_in_root
     q_full[:, :3] = base
     q_full[:, 3:7] = pin.Quaternion(bm.R_world_root).coeffs()
-    R_t = bm.R_world_root.T  # world -> root axes: v_full[:3] is the root's local velocity
-    v_full[:, :3] = v_t @ R_t.T
-    a_full[:, :3] = a_t @ R_t.T
+    # v_full[:3] is the root's velocity in its own axes: R_world_root^T v_t
+    v_full[:, :3] = v_t.T @ bm.R_world_root
+    a_full[:, :3] = a_t.T @ bm.R_world_root
     cols = {}
     for n in _LEGS:
         leg = bm.legs[n]
-        q_full[:, list(leg.q_cols)] = qs[n]
-        v_full[:, list(leg.v_cols)] = qd[n]
-        a_full[:, list(leg.v_cols)] = qdd[n]
+        q_full[:, list(leg.q_cols)] = qs[n].T
+        v_full[:, list(leg.v_cols)] = qd[n].T
+        a_full[:, list(leg.v_cols)] = qdd[n].T
         for i, jn in enumerate(robot.legs[n].joint_names):
             cols[jn] = (n, i)
 
     def joints(d):
-        return np.stack([d[cols[j][0]][:, cols[j][1]] for j in names], axis=1)
+        return np.stack([d[cols[j][0]][cols[j][1]] for j in names], axis=-1)
 
     def r(x, *tail):
-        return x.reshape(*shape, *tail)
+        return np.ascontiguousarray(x).reshape(*shape, *tail)
 
     return WholeBodyMotion(
         joint_names=names,
         q_full=r(q_full, model.nq),
         v_full=r(v_full, model.nv),
         a_full=r(a_full, model.nv),
-        trunk=r(p_t, 3),
+        trunk=r(p_t.T, 3),
         base=r(base, 3),
-        com=r(com, 3),
+        com=r(com.T, 3),
         q=r(joints(qs), 12),
         qd=r(joints(qd), 12),
         qdd=r(joints(qdd), 12),
         tau=r(joints(tau), 12),
-        wrench_left=r(wrench["left"], 6),
-        wrench_right=r(wrench["right"], 6),
-        zmp=r(zmp, 2),
-        total_force=r(F, 3),
+        wrench_left=r(wrench["left"].T, 6),
+        wrench_right=r(wrench["right"].T, 6),
+        zmp=r(zmp.T, 2),
+        total_force=r(F.T, 3),
     )
 
 
