@@ -188,3 +188,15 @@ def test_swing_sole_carries_nothing_in_single_support(talos):
     )
     w = args[1][0]
     np.testing.assert_allclose(out.wrench_left[0, ~ssp, 2], w[~ssp] * out.total_force[0, ~ssp, 2])
+
+
+def test_lumped_path_equals_the_chain_recursion(paper_robot):
+    """For massless legs the closed-form path (section 7 plus the closed form's second
+    derivative) equals the chain recursion: q, v, a, tau, wrenches, ZMP to 1e-9."""
+    smp, args = _inputs(paper_robot, PAPER_GAIT)
+    lumped = dyn.whole_body_dynamics(paper_robot, *args, t=smp.t)
+    chain = dyn.whole_body_dynamics(paper_robot, *args, t=smp.t, method="chain")
+    for name in ("q_full", "v_full", "a_full", "tau", "wrench_left", "wrench_right", "zmp",
+                 "com", "base"):  # fmt: skip
+        np.testing.assert_allclose(getattr(lumped, name), getattr(chain, name), atol=1e-9,
+                                   err_msg=name)  # fmt: skip

@@ -51,16 +51,17 @@ obviously correct oracle of the tests.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from gaitplan.exceptions import UnreachablePoseError
+from gaitplan.exceptions import ParameterError, UnreachablePoseError
 from gaitplan.model.params import GRAVITY
 from gaitplan.model.pattern import SSP
 from gaitplan.robot.biped import Robot
-from gaitplan.robot.kinematics import leg_motion, serial_leg
+from gaitplan.robot.kinematics import ClosedFormLeg, closed_form_leg, leg_motion, serial_leg
 
 #: Tolerance of the whole-body COM placement [m].
 COM_TOLERANCE = 1e-9
@@ -179,19 +180,31 @@ def _build_body_model(robot: Robot) -> BodyModel:
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
+class _Layout:
+    """Where the leg joints and the root sit in Pinocchio's q and v."""
+
+    q_base: np.ndarray  # (nq,), the joints outside the legs
+    quaternion: np.ndarray  # (4,), the root's orientation, trunk upright
+    R_world_root: np.ndarray  # (3, 3)
+    idx_q: np.ndarray  # (12,), the leg joints' indices in q (joint_names order)
+    idx_v: np.ndarray  # (12,), in v
+
+
+@dataclass(frozen=True, eq=False)
 class WholeBodyMotion:
     """The whole robot along sampled steps; arrays (K, N, ...).
 
     Joint arrays have 12 columns in the order of ``joint_names`` (the robot's
     leg joints in q order). Wrenches are [force (3); moment about the sole
     centre (3)] that the ground applies to each sole, world axes [N], [N m].
+    ``q_full``, ``v_full`` and ``a_full`` are Pinocchio's configuration (nq),
+    velocity and acceleration (nv) of the robot with its free-flyer root, built
+    on first use.
 
     Attributes:
         joint_names: The 12 leg joints.
-        q_full, v_full, a_full: Pinocchio configuration (nq), velocity and
-            acceleration (nv) of the robot with its free-flyer root.
-        trunk: Trunk-frame origin [m] (upright).
+        trunk: Trunk-frame origin [m] (upright); trunk_vel [m/s], trunk_acc [m/s^2].
         base: Root link origin [m] (= q_full[..., :3]).
         com: Whole-body COM of q_full [m].
         q, qd, qdd, tau: Leg joints [rad], [rad/s], [rad/s^2], [N m].
@@ -201,10 +214,9 @@ class WholeBodyMotion:
     """
 
     joint_names: tuple[str, ...]
-    q_full: np.ndarray
-    v_full: np.ndarray
-    a_full: np.ndarray
     trunk: np.ndarray
+    trunk_vel: np.ndarray
+    trunk_acc: np.ndarray
     base: np.ndarray
     com: np.ndarray
     q: np.ndarray
@@ -215,6 +227,35 @@ class WholeBodyMotion:
     wrench_right: np.ndarray
     zmp: np.ndarray
     total_force: np.ndarray
+    layout: _Layout
+
+    @functools.cached_property
+    def q_full(self) -> np.ndarray:
+        """Pinocchio configurations (K, N, nq)."""
+        lay = self.layout
+        q = np.broadcast_to(lay.q_base, (*self.base.shape[:-1], lay.q_base.size)).copy()
+        q[..., :3] = self.base
+        q[..., 3:7] = lay.quaternion
+        q[..., lay.idx_q] = self.q
+        return q
+
+    @functools.cached_property
+    def v_full(self) -> np.ndarray:
+        """Pinocchio velocities (K, N, nv): the root's in its own axes, then the joints."""
+        return self._tangent(self.trunk_vel, self.qd)
+
+    @functools.cached_property
+    def a_full(self) -> np.ndarray:
+        """Pinocchio accelerations (K, N, nv) (the root does not rotate)."""
+        return self._tangent(self.trunk_acc, self.qdd)
+
+    def _tangent(self, root: np.ndarray, joints: np.ndarray) -> np.ndarray:
+        lay = self.layout
+        nv = lay.q_base.size - 1
+        out = np.zeros((*root.shape[:-1], nv))
+        out[..., :3] = root @ lay.R_world_root  # R^T v, row vectors
+        out[..., lay.idx_v] = joints
+        return out
 
 
 def leg_joint_names(robot: Robot) -> tuple[str, ...]:
@@ -487,6 +528,7 @@ def whole_body_dynamics(
     *,
     t: np.ndarray | None = None,
     gravity: float = GRAVITY,
+    method: str = "auto",
 ) -> WholeBodyMotion:
     """The whole-body motion, wrenches and torques of the module docstring, vectorised.
 
@@ -498,11 +540,19 @@ def whole_body_dynamics(
         soles: {"left": (pos, vel, acc), "right": (...)} sole centres (K, N, 3).
         t: Sample times (K, N) [s], for error messages.
         gravity: g [m/s^2].
+        method: "auto": the lumped closed form (:func:`lumped_dynamics`) where it is
+            exact (massless legs with closed-form IK), else the chain recursion;
+            "chain": always the chain recursion.
 
     Raises:
         UnreachablePoseError: a leg cannot reach its sole, or the COM cannot be placed.
     """
+    if method not in ("auto", "chain"):
+        raise ParameterError("method", method, '"auto" or "chain"')
     bm = body_model(robot)
+    if method == "auto" and _lumped_exact(robot, bm):
+        return lumped_dynamics(robot, phase, w, com, com_vel, com_acc, soles, t=t,
+                               gravity=gravity)  # fmt: skip
     shape = np.shape(phase)
     bsz = int(np.prod(shape))
 
@@ -590,8 +640,9 @@ def whole_body_dynamics(
             arm = N_j[j] - ground - _cross(poses[n].p[j] + p_t, F_j[j] - f_g)
             tau[n][j] = (poses[n].w[j] * arm).sum(axis=0)
     zmp = np.stack([-M[1] / F[2], M[0] / F[2]])
-    return _assemble(robot, bm, shape, p_t, v_t, a_t, qs, qd, qdd, tau, wrench, zmp, F,
-                     _com_world(bm, p_t, poses))  # fmt: skip
+    legs_t = [{n: d[n].T for n in _LEGS} for d in (qs, qd, qdd, tau, wrench)]
+    com_w = _com_world(bm, p_t, poses)
+    return _assemble(robot, bm, shape, p_t.T, v_t.T, a_t.T, *legs_t, zmp.T, F.T, com_w.T)
 
 
 def _hmul(H: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -631,51 +682,180 @@ def _com_matrix(bm: BodyModel, poses: dict):
 
 
 def _assemble(robot, bm, shape, p_t, v_t, a_t, qs, qd, qdd, tau, wrench, zmp, F, com):
-    """The :class:`WholeBodyMotion` in (K, N, ...) shapes, Pinocchio's vector order."""
+    """The :class:`WholeBodyMotion` in (K, N, ...) shapes from (B, ...) arrays (legs (B, 6))."""
     model = robot.model
-    bsz = p_t.shape[1]
     names = leg_joint_names(robot)
-    q_full = np.broadcast_to(bm.q_base, (bsz, model.nq)).copy()
-    v_full = np.zeros((bsz, model.nv))
-    a_full = np.zeros((bsz, model.nv))
-    base = p_t.T - bm.R_world_root @ bm.trunk_in_root
-    q_full[:, :3] = base
-    q_full[:, 3:7] = pin.Quaternion(bm.R_world_root).coeffs()
-    # v_full[:3] is the root's velocity in its own axes: R_world_root^T v_t
-    v_full[:, :3] = v_t.T @ bm.R_world_root
-    a_full[:, :3] = a_t.T @ bm.R_world_root
-    cols = {}
-    for n in _LEGS:
-        leg = bm.legs[n]
-        q_full[:, list(leg.q_cols)] = qs[n].T
-        v_full[:, list(leg.v_cols)] = qd[n].T
-        a_full[:, list(leg.v_cols)] = qdd[n].T
-        for i, jn in enumerate(robot.legs[n].joint_names):
-            cols[jn] = (n, i)
+    col = {j: i for i, j in enumerate(names)}
+    bsz = p_t.shape[0]
 
     def joints(d):
-        return np.stack([d[cols[j][0]][cols[j][1]] for j in names], axis=-1)
+        out = np.empty((bsz, 12))
+        for n in _LEGS:
+            out[:, [col[j] for j in robot.legs[n].joint_names]] = d[n]
+        return out.reshape(*shape, 12)
 
-    def r(x, *tail):
-        return np.ascontiguousarray(x).reshape(*shape, *tail)
+    def r(x):
+        return np.reshape(x, (*shape, x.shape[-1]))
 
+    layout = robot.cache.get("dynamics_layout")
+    if layout is None:
+        layout = robot.cache["dynamics_layout"] = _Layout(
+            q_base=bm.q_base,
+            quaternion=pin.Quaternion(bm.R_world_root).coeffs().copy(),
+            R_world_root=bm.R_world_root,
+            idx_q=np.array([model.joints[model.getJointId(j)].idx_q for j in names]),
+            idx_v=np.array([model.joints[model.getJointId(j)].idx_v for j in names]),
+        )
     return WholeBodyMotion(
         joint_names=names,
-        q_full=r(q_full, model.nq),
-        v_full=r(v_full, model.nv),
-        a_full=r(a_full, model.nv),
-        trunk=r(p_t.T, 3),
-        base=r(base, 3),
-        com=r(com.T, 3),
-        q=r(joints(qs), 12),
-        qd=r(joints(qd), 12),
-        qdd=r(joints(qdd), 12),
-        tau=r(joints(tau), 12),
-        wrench_left=r(wrench["left"].T, 6),
-        wrench_right=r(wrench["right"].T, 6),
-        zmp=r(zmp.T, 2),
-        total_force=r(F.T, 3),
+        trunk=r(p_t),
+        trunk_vel=r(v_t),
+        trunk_acc=r(a_t),
+        base=r(p_t - bm.R_world_root @ bm.trunk_in_root),
+        com=r(com),
+        q=joints(qs),
+        qd=joints(qd),
+        qdd=joints(qdd),
+        tau=joints(tau),
+        wrench_left=r(wrench["left"]),
+        wrench_right=r(wrench["right"]),
+        zmp=r(zmp),
+        total_force=r(F),
+        layout=layout,
     )
+
+
+# -- massless legs: the lumped model of MODEL.md section 7, with joint accelerations -------
+
+
+def _lumped_exact(robot: Robot, bm: BodyModel) -> bool:
+    """Whether :func:`lumped_dynamics` is exact for ``robot``: massless legs whose closed
+    form applies, and the trunk-COM frame at the upper body's COM."""
+    if bm.leg_mass != 0.0 or not robot.allow_closed_form:
+        return False
+    if not np.allclose(robot.com_offset, bm.upper_com, rtol=0.0, atol=1e-12):
+        return False
+    return all(closed_form_leg(robot, leg) is not None for leg in robot.legs.values())
+
+
+def lumped_dynamics(
+    robot: Robot,
+    phase: np.ndarray,
+    w: np.ndarray,
+    com: np.ndarray,
+    com_vel: np.ndarray,
+    com_acc: np.ndarray,
+    soles: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]],
+    *,
+    t: np.ndarray | None = None,
+    gravity: float = GRAVITY,
+) -> WholeBodyMotion:
+    """:func:`whole_body_dynamics` for massless legs with a closed-form IK (same arguments).
+
+    The trunk COM is the planned COM; q, qd and tau are MODEL.md section 7's
+    (:func:`gaitplan.robot.kinematics.leg_motion`, leg force w F and (1 - w) F with
+    F = m (cdd + g e_z) through the COM), qdd the second derivative of the closed
+    form (:func:`closed_form_qdd`), the ground wrench F with no moment about the
+    COM, so the multibody ZMP is the planned one.
+    """
+    bm = body_model(robot)
+    shape = np.shape(phase)
+    com, com_vel, com_acc = (np.asarray(a, dtype=float) for a in (com, com_vel, com_acc))
+    F = bm.mass * (com_acc + np.array([0.0, 0.0, gravity]))
+    ssp = np.asarray(phase) == SSP
+    share = np.where(ssp, 1.0, np.asarray(w, dtype=float))[..., None]
+    shares = {"left": share, "right": 1.0 - share}
+    qs, qd, qdd, tau, wrench = {}, {}, {}, {}, {}
+    for n in _LEGS:
+        pos, vel, acc = (np.broadcast_to(np.asarray(a, dtype=float), com.shape) for a in soles[n])
+        f = shares[n] * F
+        m = leg_motion(robot, n, com, com_vel, pos, vel, f, t=t)
+        qs[n], qd[n], tau[n] = m.q, m.qd, m.tau
+        qdd[n] = closed_form_qdd(robot, closed_form_leg(robot, n), com, com_vel, com_acc,
+                                 pos, vel, acc)  # fmt: skip
+        wrench[n] = np.concatenate([f, np.cross(com - pos, f)], axis=-1)
+    M = np.cross(com, F)
+    zmp = np.empty((*shape, 2))
+    np.divide(M[..., 1], F[..., 2], out=zmp[..., 0])
+    np.negative(zmp[..., 0], out=zmp[..., 0])
+    np.divide(M[..., 0], F[..., 2], out=zmp[..., 1])
+    bsz = int(np.prod(shape))
+
+    def flat(x):
+        return np.reshape(x, (bsz, x.shape[-1]))
+
+    legs = [{n: flat(d[n]) for n in _LEGS} for d in (qs, qd, qdd, tau, wrench)]
+    c = flat(com)
+    return _assemble(robot, bm, shape, c - bm.upper_com, flat(com_vel), flat(com_acc), *legs,
+                     flat(zmp), flat(F), c)  # fmt: skip
+
+
+def closed_form_qdd(
+    robot: Robot,
+    cf: ClosedFormLeg,
+    com: np.ndarray,
+    com_vel: np.ndarray,
+    com_acc: np.ndarray,
+    sole: np.ndarray,
+    sole_vel: np.ndarray,
+    sole_acc: np.ndarray,
+) -> np.ndarray:
+    """Joint accelerations (..., 6) [rad/s^2] of a closed-form leg (trunk upright, sole flat).
+
+    The second time derivative of the closed form of
+    :mod:`gaitplan.robot.kinematics` (d = ankle - hip, r^2 = d_y^2 + d_z^2,
+    D2 = |d|^2, c4 = cos theta4, psi = atan2(-d_x, r), phi = atan2(L2 s4, L1 + L2 c4),
+    theta3 = psi - phi)::
+
+        theta2'' = (d_y a_z - d_z a_y) / r^2 - 2 theta2' r' / r
+        theta4'' = -(c4'' + c4 theta4'^2) / s4,      c4'' = (|v|^2 + d . a) / (L1 L2)
+        psi''    = (d_x r'' - r a_x) / D2 - psi' D2' / D2
+        phi''    = (L1 L2 c4' theta4' + N theta4'') / D2 - phi' D2' / D2,  N = L2^2 + L1 L2 c4
+        theta5'' = -theta3'' - theta4'',  theta6'' = -theta2'',  theta1'' = 0
+
+    with v, a the relative velocity and acceleration of the ankle w.r.t. the hip.
+    Arguments are world-frame arrays (..., 3): the trunk-COM frame and the sole centre.
+    """
+    L1, L2 = cf.thigh, cf.shank
+    off = cf.ankle + (robot.com_offset - cf.hip)
+    d = np.asarray(sole) - np.asarray(com) + off
+    v = np.asarray(sole_vel) - np.asarray(com_vel)
+    a = np.asarray(sole_acc) - np.asarray(com_acc)
+    dx, dy, dz = d[..., 0], d[..., 1], d[..., 2]
+    vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    r2 = dy * dy + dz * dz
+    r = np.sqrt(r2)
+    D2 = r2 + dx * dx
+    l12 = L1 * L2
+    c4 = (D2 - L1 * L1 - L2 * L2) / (2.0 * l12)
+    s4 = np.sqrt(1.0 - c4 * c4)
+    th2d = (dy * vz - dz * vy) / r2
+    rd = (dy * vy + dz * vz) / r
+    th2dd = (dy * az - dz * ay) / r2 - 2.0 * th2d * rd / r
+    rdd = (vy * vy + vz * vz + dy * ay + dz * az - rd * rd) / r
+    D2d = 2.0 * (dx * vx + r * rd)
+    c4d = D2d / (2.0 * l12)
+    c4dd = (vx * vx + vy * vy + vz * vz + dx * ax + dy * ay + dz * az) / l12
+    th4d = -c4d / s4
+    th4dd = -(c4dd + c4 * th4d * th4d) / s4
+    psid = (dx * rd - r * vx) / D2
+    psidd = (dx * rdd - r * ax) / D2 - psid * D2d / D2
+    N = L2 * L2 + l12 * c4
+    phid = N * th4d / D2
+    phidd = (l12 * c4d * th4d + N * th4dd) / D2 - phid * D2d / D2
+    th3dd = psidd - phidd
+    out = np.empty((*th2dd.shape, 6))
+    out[..., 0] = 0.0
+    out[..., 1] = th2dd
+    out[..., 2] = th3dd
+    out[..., 3] = th4dd
+    np.add(th3dd, th4dd, out=out[..., 4])
+    np.negative(out[..., 4], out=out[..., 4])
+    np.negative(th2dd, out=out[..., 5])
+    if (cf.signs < 0).any():
+        out *= cf.signs
+    return out
 
 
 # -- the per-sample reference (Pinocchio) ------------------------------------------------
@@ -792,12 +972,11 @@ def reference_dynamics(
     def r(x, *tail):
         return np.asarray(x).reshape(*shape, *tail)
 
-    return WholeBodyMotion(
+    motion = WholeBodyMotion(
         joint_names=names,
-        q_full=r(q_full, model.nq),
-        v_full=r(v_full, model.nv),
-        a_full=r(a_full, model.nv),
         trunk=r(trunk, 3),
+        trunk_vel=r(v_full[:, :3] @ R_wr.T, 3),
+        trunk_acc=r(a_full[:, :3] @ R_wr.T, 3),
         base=r(q_full[:, :3], 3),
         com=r(out["com"], 3),
         q=r(q_full[:, idx_q], 12),
@@ -808,7 +987,12 @@ def reference_dynamics(
         wrench_right=r(out["wr"], 6),
         zmp=r(out["zmp"], 2),
         total_force=r(out["F"], 3),
+        layout=robot.cache.get("dynamics_layout"),
     )
+    # the reference's own vectors, not rebuilt from the joint arrays
+    motion.__dict__.update(q_full=r(q_full, model.nq), v_full=r(v_full, model.nv),
+                           a_full=r(a_full, model.nv))  # fmt: skip
+    return motion
 
 
 def _constraint_matrix(model, data, q, legs, cols) -> np.ndarray:
