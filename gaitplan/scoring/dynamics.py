@@ -51,6 +51,7 @@ obviously correct oracle of the tests.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -119,6 +120,27 @@ def body_model(robot: Robot) -> BodyModel:
     key = "body_model"
     if key not in robot.cache:
         robot.cache[key] = _build_body_model(robot)
+    return robot.cache[key]
+
+
+def massless_body_model(robot: Robot) -> BodyModel:
+    """``robot`` read as the paper's lumped model: its whole mass in the upper body at the
+    trunk-COM frame, the legs massless (cached on the robot)."""
+    key = "massless_body_model"
+    if key not in robot.cache:
+        bm = body_model(robot)
+        legs = {
+            n: dataclasses.replace(leg, mass=np.zeros(6), inertia=np.zeros((6, 3, 3)))
+            for n, leg in bm.legs.items()
+        }
+        robot.cache[key] = dataclasses.replace(
+            bm,
+            upper_mass=bm.mass,
+            upper_com=robot.com_offset.copy(),
+            legs=legs,
+            leg_mass=0.0,
+            reference_com=robot.com_offset.copy(),
+        )
     return robot.cache[key]
 
 
@@ -256,6 +278,25 @@ class WholeBodyMotion:
         out[..., :3] = root @ lay.R_world_root  # R^T v, row vectors
         out[..., lay.idx_v] = joints
         return out
+
+
+def scatter(parts: list[tuple[np.ndarray, WholeBodyMotion]], k: int) -> WholeBodyMotion | None:
+    """One motion of K candidates from motions of some of them: ``(indices, motion)`` pairs;
+    rows of the candidates in no part are NaN. None when there is no part."""
+    if not parts:
+        return None
+    first = parts[0][1]
+    out = {}
+    for f in dataclasses.fields(WholeBodyMotion):
+        value = getattr(first, f.name)
+        if not isinstance(value, np.ndarray):
+            out[f.name] = value
+            continue
+        full = np.full((k, *value.shape[1:]), np.nan)
+        for idx, motion in parts:
+            full[idx] = getattr(motion, f.name)
+        out[f.name] = full
+    return WholeBodyMotion(**out)
 
 
 def leg_joint_names(robot: Robot) -> tuple[str, ...]:
@@ -529,6 +570,7 @@ def whole_body_dynamics(
     t: np.ndarray | None = None,
     gravity: float = GRAVITY,
     method: str = "auto",
+    massless: bool = False,
 ) -> WholeBodyMotion:
     """The whole-body motion, wrenches and torques of the module docstring, vectorised.
 
@@ -543,16 +585,18 @@ def whole_body_dynamics(
         method: "auto": the lumped closed form (:func:`lumped_dynamics`) where it is
             exact (massless legs with closed-form IK), else the chain recursion;
             "chain": always the chain recursion.
+        massless: Read the robot as the paper's lumped model (:func:`massless_body_model`):
+            the trunk-COM frame on the planned COM, the ground wrench the lumped force.
 
     Raises:
         UnreachablePoseError: a leg cannot reach its sole, or the COM cannot be placed.
     """
     if method not in ("auto", "chain"):
         raise ParameterError("method", method, '"auto" or "chain"')
-    bm = body_model(robot)
+    bm = massless_body_model(robot) if massless else body_model(robot)
     if method == "auto" and _lumped_exact(robot, bm):
         return lumped_dynamics(robot, phase, w, com, com_vel, com_acc, soles, t=t,
-                               gravity=gravity)  # fmt: skip
+                               gravity=gravity, bm=bm)  # fmt: skip
     shape = np.shape(phase)
     bsz = int(np.prod(shape))
 
@@ -749,8 +793,10 @@ def lumped_dynamics(
     *,
     t: np.ndarray | None = None,
     gravity: float = GRAVITY,
+    bm: BodyModel | None = None,
 ) -> WholeBodyMotion:
-    """:func:`whole_body_dynamics` for massless legs with a closed-form IK (same arguments).
+    """:func:`whole_body_dynamics` for massless legs with a closed-form IK (same arguments;
+    ``bm`` the robot's :class:`BodyModel`, default :func:`body_model`).
 
     The trunk COM is the planned COM; q, qd and tau are MODEL.md section 7's
     (:func:`gaitplan.robot.kinematics.leg_motion`, leg force w F and (1 - w) F with
@@ -758,7 +804,7 @@ def lumped_dynamics(
     form (:func:`closed_form_qdd`), the ground wrench F with no moment about the
     COM, so the multibody ZMP is the planned one.
     """
-    bm = body_model(robot)
+    bm = body_model(robot) if bm is None else bm
     shape = np.shape(phase)
     com, com_vel, com_acc = (np.asarray(a, dtype=float) for a in (com, com_vel, com_acc))
     F = bm.mass * (com_acc + np.array([0.0, 0.0, gravity]))

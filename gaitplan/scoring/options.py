@@ -11,6 +11,9 @@ from gaitplan.scoring.energy import COEFFICIENTS
 
 #: Choices of ``ModelOptions.kinematics``.
 KINEMATICS = ("fast", "reference")
+#: Choices of ``ModelOptions.model``: the paper's model (sections 1-11), or the physical
+#: model (docs/model.md, "Physical model": rigid-body dynamics, drive losses, limits).
+MODELS = ("physical", "paper")
 
 
 @dataclass(frozen=True)
@@ -18,6 +21,9 @@ class ModelOptions:
     """The named choices of the model (docs/model.md, "Options"; defaults as decided there).
 
     Attributes:
+        model: "physical" (default: legs' masses, drive losses, actuator and joint
+            limits; docs/model.md, "Physical model") or "paper" (the paper's model
+            exactly: massless legs, section 8's motor energy, four constraints).
         method: Pattern: "proposed", "fixed", "natural1" or "natural2".
         force_convention: "physical" F = m (xdd, ydd, g) or "as_printed" m (-xdd, -ydd, g).
         coefficients: Energy coefficients "consistent" or "as_printed"
@@ -33,9 +39,11 @@ class ModelOptions:
     regeneration: bool = True
     n_samples: int = 64
     kinematics: str = "fast"
+    model: str = "physical"
 
     def __post_init__(self) -> None:
         choices = {
+            "model": MODELS,
             "method": tuple(METHODS),
             "force_convention": FORCE_CONVENTIONS,
             "coefficients": COEFFICIENTS,
@@ -48,3 +56,10 @@ class ModelOptions:
             raise ParameterError("regeneration", self.regeneration, "True or False")
         if int(self.n_samples) != self.n_samples or self.n_samples < 8:
             raise ParameterError("n_samples", self.n_samples, "an integer >= 8")
+        if self.model == "physical":
+            for name in ("force_convention", "coefficients"):
+                if getattr(self, name) == "as_printed":
+                    raise ParameterError(
+                        name, "as_printed", '"physical"/"consistent" under model="physical" '
+                        '(the paper\'s printed reading needs model="paper")'
+                    )

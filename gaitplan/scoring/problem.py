@@ -37,14 +37,31 @@ from gaitplan.model.params import (
     GRAVITY,
     FootParams,
     GaitParams,
+    PAPER_DRIVE_ENERGY_ONLY,
+    PAPER_PHYSICAL_BUS,
+    PAPER_PHYSICAL_MOTOR,
+    BusParams,
     Limits,
     MotorParams,
 )
 from gaitplan.model.pattern import GaitBatch
-from gaitplan.model.swing import swing_foot
+from gaitplan.model.swing import swing_foot, swing_foot_acceleration
 from gaitplan.robot.biped import Robot, load_paper_robot
 from gaitplan.robot.kinematics import leg_motion
-from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, Constraint, ConstraintResult
+from gaitplan.robot.urdf import ROBOT_NAME as PAPER_ROBOT_NAME
+from gaitplan.scoring import drive as drives
+from gaitplan.scoring.constraints import (
+    DEFAULT_CONSTRAINTS,
+    Constraint,
+    ConstraintResult,
+    physical_constraints,
+)
+from gaitplan.scoring.dynamics import (
+    WholeBodyMotion,
+    reference_dynamics,
+    scatter,
+    whole_body_dynamics,
+)
 from gaitplan.scoring.energy import (
     integrate,
     joint_power,
@@ -56,6 +73,7 @@ from gaitplan.scoring.energy import (
 from gaitplan.scoring.fused import fused_reach_margin, fused_scores
 from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.results import ConstraintSummary, EvalResult, Scores
+from gaitplan.scoring.limits import joint_limits
 from gaitplan.scoring.step import MotionStep, PatternStep
 
 __all__ = ["EvalResult", "ModelOptions", "Problem", "Scores", "evaluate"]
@@ -77,7 +95,8 @@ class Problem:
         robot: A loaded :class:`~gaitplan.robot.biped.Robot` (default: the paper's biped).
         foot: Sole half sizes and the ZMP allowance eta.
         limits: mu, Y_max and the leg margin of GC.
-        motors: One motor for all joints or one per joint (robot joint order).
+        motors: One motor for all joints or one per joint (robot joint order);
+            default :func:`default_motor`.
         options: The model options.
         step_width: W [m] (default None: the robot's stance width, the lateral
             distance of its soles in the reference configuration; 0.12 m for
@@ -85,9 +104,13 @@ class Problem:
         clearance: C [m].
         dsp_ratio: T_ds / T.
         gravity: g [m/s^2].
-        constraints: The constraints a gait must satisfy (default
-            :data:`~gaitplan.scoring.constraints.DEFAULT_CONSTRAINTS`: GC, SC, FFL,
-            YML); names must be unique.
+        constraints: The constraints a gait must satisfy (default: under the paper's
+            model :data:`~gaitplan.scoring.constraints.DEFAULT_CONSTRAINTS`, GC, SC,
+            FFL, YML; under the physical model
+            :func:`~gaitplan.scoring.constraints.physical_constraints`); names must be
+            unique.
+        bus: The drives' shared DC bus (physical model; default: the paper robot's
+            assumed eps = 0.5, :data:`~gaitplan.model.params.PAPER_PHYSICAL_BUS`).
     """
 
     def __init__(
@@ -102,12 +125,19 @@ class Problem:
         dsp_ratio: float = DEFAULT_DSP_RATIO,
         gravity: float = GRAVITY,
         constraints: Sequence[Constraint] | None = None,
+        bus: BusParams | None = None,
     ):
         self.robot = robot if robot is not None else load_paper_robot()
         self.foot = foot or FootParams()
         self.limits = limits or Limits()
-        self.motors = motors if motors is not None else MotorParams()
         self.options = options or ModelOptions()
+        #: Which constructor arguments were left to their model-dependent defaults.
+        self._defaulted = {"motors": motors is None, "bus": bus is None,
+                           "constraints": constraints is None}  # fmt: skip
+        self.motors = motors if motors is not None else default_motor(self.robot, self.options)
+        self.bus = bus if bus is not None else PAPER_PHYSICAL_BUS
+        if not isinstance(self.bus, BusParams):
+            raise ParameterError("bus", self.bus, "a BusParams")
         if step_width is None:
             step_width = self.robot.stance_width
         # Validate the shared gait scalars once, through GaitParams.
@@ -116,15 +146,28 @@ class Problem:
         self.clearance = float(clearance)
         self.dsp_ratio = float(dsp_ratio)
         self.gravity = float(gravity)
-        self.constraints = _check_constraints(
-            DEFAULT_CONSTRAINTS if constraints is None else constraints
-        )
         #: The actuated leg joints, in the robot's q order (columns of q, qd, tau).
         self.joint_names = self.robot.leg_joint_names
         self.coeffs = power_coefficients(
             self.motors, len(self.joint_names), self.options.coefficients
         )
+        #: The URDF's limits of the leg joints.
+        self.joint_limits = joint_limits(self.robot, self.joint_names)
+        #: The drives (physical model; under the paper's model the ideal drive of its
+        #: section 8, which gives its currents and voltages).
+        self.drive = drives.DriveParams.from_motors(
+            self.motors if self.physical else _paper_motors(self.motors, self.joint_names),
+            len(self.joint_names),
+        )
+        if constraints is None:
+            constraints = physical_constraints(self) if self.physical else DEFAULT_CONSTRAINTS
+        self.constraints = _check_constraints(constraints)
         self._settings: dict | None = None
+
+    @property
+    def physical(self) -> bool:
+        """Whether the problem uses the physical model (``options.model``)."""
+        return self.options.model == "physical"
 
     @property
     def constraint_names(self) -> tuple[str, ...]:
@@ -132,18 +175,25 @@ class Problem:
         return tuple(c.name for c in self.constraints)
 
     def arguments(self) -> dict:
-        """The constructor arguments that rebuild this problem."""
+        """The constructor arguments that rebuild this problem.
+
+        Motors, bus and constraints left to their defaults are None, so that a copy
+        with another ``model`` gets that model's defaults.
+        """
+        given = {
+            name: None if self._defaulted[name] else getattr(self, name)
+            for name in ("motors", "bus", "constraints")
+        }
         return {
             "robot": self.robot,
             "foot": self.foot,
             "limits": self.limits,
-            "motors": self.motors,
             "options": self.options,
             "step_width": self.step_width,
             "clearance": self.clearance,
             "dsp_ratio": self.dsp_ratio,
             "gravity": self.gravity,
-            "constraints": self.constraints,
+            **given,
         }
 
     def replace(self, **changes) -> Problem:
@@ -283,8 +333,12 @@ class Problem:
         """``step`` with both legs' motion for the ``candidates`` (indices) whose legs reach.
 
         A candidate whose kinematics fails (:class:`UnreachablePoseError`) gets no
-        motion; the others' rows are solved in one batch.
+        motion; the others' rows are solved in one batch. Under the physical model
+        the motion is the whole body's (:mod:`gaitplan.scoring.dynamics`) with the
+        drives' state (:mod:`gaitplan.scoring.drive`).
         """
+        if self.physical:
+            return self._physical_motion_step(step, candidates)
         k, n = step.t.shape
         q, qd, tau = (np.full((k, n, len(self.joint_names)), np.nan) for _ in range(3))
         has_motion = np.zeros(k, dtype=bool)
@@ -307,6 +361,64 @@ class Problem:
             has_motion[idx] = True
         fields = {name: getattr(step, name) for name in PatternStep.__dataclass_fields__}
         return MotionStep(**fields, has_motion=has_motion, q=q, qd=qd, tau=tau)
+
+    def _physical_motion_step(self, step: PatternStep, candidates: np.ndarray) -> MotionStep:
+        """:meth:`motion_step` under the physical model."""
+        k = len(step)
+        parts: list[tuple[np.ndarray, WholeBodyMotion]] = []
+        pending = [np.asarray(candidates, dtype=int)]
+        while pending:
+            idx = pending.pop()
+            if idx.size == 0:
+                continue
+            try:
+                parts.append((idx, self.body_motion(step, idx)))
+            except UnreachablePoseError:
+                if idx.size > 1:  # find the failing candidates by halving the batch
+                    pending += [idx[: idx.size // 2], idx[idx.size // 2 :]]
+        has_motion = np.zeros(k, dtype=bool)
+        for idx, _ in parts:
+            has_motion[idx] = True
+        body = scatter(parts, k)
+        fields = {name: getattr(step, name) for name in PatternStep.__dataclass_fields__}
+        if body is None:
+            nan = np.full((k, step.t.shape[1], len(self.joint_names)), np.nan)
+            return MotionStep(**fields, has_motion=has_motion, q=nan, qd=nan, tau=nan,
+                              drive=drives.drive_state(nan, nan, nan, self.drive))  # fmt: skip
+        return MotionStep(
+            **fields,
+            has_motion=has_motion,
+            q=body.q,
+            qd=body.qd,
+            tau=body.tau,
+            body=body,
+            drive=drives.drive_state(body.tau, body.qd, body.qdd, self.drive),
+        )
+
+    def body_motion(
+        self, step: PatternStep, idx: np.ndarray, *, massless: bool = False
+    ) -> WholeBodyMotion:
+        """The whole-body motion of the candidates ``idx`` of ``step`` (docs/model.md,
+        "Physical model"); ``massless``: the robot read as the paper's lumped model.
+
+        Raises:
+            UnreachablePoseError: a leg cannot reach its sole.
+        """
+        st = step.state
+        acc = np.zeros((idx.size, step.t.shape[1], 3))
+        acc[..., 0] = st.xdd[idx]
+        acc[..., 1] = st.ydd[idx]
+        swing_acc = swing_foot_acceleration(step.gaits, step.t, step.phase)[idx]
+        soles = {
+            "left": (step.left[idx], step.left_vel[idx], np.zeros_like(acc)),
+            "right": (step.right[idx], step.right_vel[idx], swing_acc),
+        }
+        args = (self.robot, step.phase[idx], step.share[idx], step.com[idx], step.com_vel[idx],
+                acc, soles)  # fmt: skip
+        if self.options.kinematics == "reference" and not massless:
+            return reference_dynamics(*args, gravity=self.gravity)
+        return whole_body_dynamics(*args, t=step.t[idx], gravity=self.gravity,
+                                   massless=massless)  # fmt: skip
 
     def _leg_motions(self, step: PatternStep, idx: np.ndarray):
         """(columns among joint_names, LegMotion) of each leg for the candidates ``idx``."""
@@ -357,9 +469,15 @@ class Problem:
                     time=np.where(none, np.nan, r.time),
                     margin=np.where(none, np.nan, r.margin),
                 )
-        energy = integrate(
-            supply_power(motion.tau, motion.qd, self.coeffs, self.options.regeneration), step.t
-        )
+        if self.physical:
+            energy = drives.step_energy(
+                step.t, motion.drive.power, self.bus, self.options.regeneration
+            )
+        else:
+            energy = integrate(
+                supply_power(motion.tau, motion.qd, self.coeffs, self.options.regeneration),
+                step.t,
+            )
         S = gaits.step_length[:, 0]
         msr = specific_resistance(energy, self.robot.mass, self.gravity, S)
         names = self.constraint_names
@@ -467,6 +585,29 @@ class Problem:
             power=sum(p[0] for p in joint_power(step.tau, step.qd, self.coeffs)),
             settings=self.settings(),
         )
+
+
+def default_motor(robot: Robot, options: ModelOptions) -> MotorParams:
+    """The motor of every joint when the problem is given none.
+
+    The paper's model: the paper's motor (:class:`~gaitplan.model.params.MotorParams`
+    defaults). The physical model: for the paper's robot its assumed physical
+    profile (:data:`~gaitplan.model.params.PAPER_PHYSICAL_MOTOR`, with its limits);
+    for any other robot the same drive for the energy, without electrical limits
+    (:data:`~gaitplan.model.params.PAPER_DRIVE_ENERGY_ONLY`).
+    """
+    if options.model == "paper":
+        return MotorParams()
+    if robot.model.name == PAPER_ROBOT_NAME:
+        return PAPER_PHYSICAL_MOTOR
+    return PAPER_DRIVE_ENERGY_ONLY
+
+
+def _paper_motors(motors, joint_names) -> list[MotorParams]:
+    """Section 8's reading of the motors: no gear loss, rotor inertia or Coulomb friction."""
+    if isinstance(motors, MotorParams):
+        motors = [motors] * len(joint_names)
+    return [replace(m, eta_g=1.0, J_m=0.0, tau_c=0.0) for m in motors]
 
 
 def _check_constraints(constraints: Sequence[Constraint]) -> tuple[Constraint, ...]:

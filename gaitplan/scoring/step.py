@@ -22,6 +22,8 @@ import numpy as np
 from gaitplan.model.pattern import COMState, GaitBatch, StepPattern, StepSamples
 
 if TYPE_CHECKING:
+    from gaitplan.scoring.drive import DriveState
+    from gaitplan.scoring.dynamics import WholeBodyMotion
     from gaitplan.scoring.problem import Problem
 
 
@@ -88,9 +90,17 @@ class MotionStep(PatternStep):
         q: Joint angles (K, N, J) [rad].
         qd: Joint speeds (K, N, J) [rad/s].
         tau: Joint torques (K, N, J) [N m].
+        body: The whole-body motion (physical model: floating base, joint
+            accelerations, ground wrenches, multibody ZMP;
+            :class:`~gaitplan.scoring.dynamics.WholeBodyMotion`), None under the
+            paper's model when the scorer does not need it.
+        drive: The drives' currents, voltages, motor speeds and powers (K, N, J)
+            (:class:`~gaitplan.scoring.drive.DriveState`), None likewise.
     """
 
     has_motion: np.ndarray
     q: np.ndarray
     qd: np.ndarray
     tau: np.ndarray
+    body: WholeBodyMotion | None = None
+    drive: DriveState | None = None

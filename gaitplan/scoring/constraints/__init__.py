@@ -4,7 +4,10 @@
 paper's order: GC (:mod:`.geometry`), SC (:mod:`.zmp`), FFL (:mod:`.friction`)
 and YML (:mod:`.yaw`). A :class:`~gaitplan.scoring.problem.Problem` holds a list
 of constraints (this one by default); the scorer, the optimiser, the CLI and the
-plots iterate that list. The interface is in :mod:`.base`.
+plots iterate that list. The interface is in :mod:`.base`. Under the physical model
+:func:`physical_constraints` gives the list: the same four (SC, FFL and YML on the
+multibody wrenches, :mod:`.contact`, when the legs have mass) and the joint and
+actuator limits (:mod:`.joint_limits`, :mod:`.motor_limits`).
 """
 
 from gaitplan.scoring.constraints.base import (
@@ -12,8 +15,20 @@ from gaitplan.scoring.constraints.base import (
     ConstraintResult,
     worst_over_step,
 )
+from gaitplan.scoring.constraints.contact import ContactFriction, ContactYaw, MultibodyZMP
 from gaitplan.scoring.constraints.friction import Friction
 from gaitplan.scoring.constraints.geometry import Geometry
+from gaitplan.scoring.constraints.joint_limits import (
+    JointEffortLimit,
+    JointPositionLimit,
+    JointVelocityLimit,
+)
+from gaitplan.scoring.constraints.motor_limits import (
+    CurrentLimit,
+    MotorSpeedLimit,
+    RMSCurrentLimit,
+    VoltageLimit,
+)
 from gaitplan.scoring.constraints.yaw import YawMoment
 from gaitplan.scoring.constraints.zmp import ZMPStability
 
@@ -28,9 +43,51 @@ __all__ = [
     "DEFAULT_CONSTRAINTS",
     "Constraint",
     "ConstraintResult",
+    "ContactFriction",
+    "ContactYaw",
+    "CurrentLimit",
     "Friction",
     "Geometry",
+    "JointEffortLimit",
+    "JointPositionLimit",
+    "JointVelocityLimit",
+    "MotorSpeedLimit",
+    "MultibodyZMP",
+    "RMSCurrentLimit",
+    "VoltageLimit",
     "YawMoment",
     "ZMPStability",
+    "physical_constraints",
     "worst_over_step",
 ]
+
+
+def physical_constraints(problem) -> tuple[Constraint, ...]:
+    """The constraints of the physical model for ``problem`` (docs/model.md, "Physical model").
+
+    GC, then SC, FFL and YML on the multibody wrenches when the legs have mass
+    (the paper's lumped ones otherwise: there they are the same), then each limit
+    of :mod:`.joint_limits` and :mod:`.motor_limits` that some joint has (the
+    URDF's, and the motors' where they give them).
+    """
+    import numpy as np
+
+    from gaitplan.scoring.dynamics import body_model
+
+    if body_model(problem.robot).leg_mass > 0.0:
+        out: list[Constraint] = [Geometry(), MultibodyZMP(), ContactFriction(), ContactYaw()]
+    else:
+        out = list(DEFAULT_CONSTRAINTS)
+    lim, drive = problem.joint_limits, problem.drive
+    for constraint, bounds in (
+        (JointPositionLimit(), np.concatenate([lim.lower, lim.upper])),
+        (JointVelocityLimit(), lim.velocity),
+        (JointEffortLimit(), lim.effort),
+        (MotorSpeedLimit(), drive.omega_max),
+        (VoltageLimit(), drive.U_supply),
+        (CurrentLimit(), drive.I_peak),
+        (RMSCurrentLimit(), drive.I_cont),
+    ):
+        if np.isfinite(bounds).any():
+            out.append(constraint)
+    return tuple(out)
