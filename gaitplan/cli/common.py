@@ -32,10 +32,17 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
         MotorParams,
     )
     from gaitplan.scoring.energy import COEFFICIENTS
-    from gaitplan.scoring.options import KINEMATICS, ModelOptions
+    from gaitplan.scoring.options import KINEMATICS, MODELS, ModelOptions
 
     foot, lim, mot, opt = FootParams(), Limits(), MotorParams(), ModelOptions()
     g = p.add_argument_group("pattern and model")
+    g.add_argument(
+        "--model",
+        choices=MODELS,
+        default="physical",
+        help="physical (default: the legs' masses, drive losses, joint and actuator "
+        "limits) or paper (the paper's model exactly: massless legs, four constraints)",
+    )
     g.add_argument(
         "--robot",
         default=None,
@@ -198,7 +205,7 @@ def problem_from_args(args: argparse.Namespace, description=None, robot=None):
     import dataclasses
 
     from gaitplan.model.params import Limits
-    from gaitplan.scoring.problem import ModelOptions
+    from gaitplan.scoring.problem import ModelOptions, default_motor
 
     if args.method == "proposed" and args.eta == 0.0:
         raise UsageError(
@@ -206,6 +213,7 @@ def problem_from_args(args: argparse.Namespace, description=None, robot=None):
             "for the ZMP fixed at the ankle (eta = 0) use --method fixed"
         )
     options = ModelOptions(
+        model=args.model,
         method=args.method,
         force_convention=args.force_convention,
         coefficients=args.coefficients,
@@ -218,8 +226,10 @@ def problem_from_args(args: argparse.Namespace, description=None, robot=None):
     if robot is None:
         robot = description.load()
     check_sole(description, robot)
-    motors = description.joint_motors(robot.leg_joint_names)
+    motors = description.joint_motors(robot.leg_joint_names, options.model)
     if args.viscous_friction is not None:
+        if motors is None:
+            motors = [default_motor(robot, options)] * len(robot.leg_joint_names)
         motors = [dataclasses.replace(m, F_v=args.viscous_friction) for m in motors]
     return description.problem(
         robot,

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from gaitplan.cli.common import (
     add_model_arguments,
     add_output_arguments,
@@ -22,8 +24,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "evaluate",
         help="energy (MSR) and constraints of one gait",
         description="Evaluate one gait: the COM/ZMP pattern, both legs' joint angles, speeds "
-        "and torques, the 12 motors' energy and the mechanical specific resistance "
-        "J = E / (m g S), and the constraints (GC, SC, FFL, YML).",
+        "and torques (under the physical model the whole body's dynamics), the 12 drives' "
+        "energy and its figure of merit J = E / (m g S) (MSR: under the physical model the "
+        "electrical cost of transport of the leg drives), the constraints (GC, SC, FFL, YML "
+        "and the joint and actuator limits) and, per joint, the peak torque, speed, current, "
+        "voltage and motor speed and the RMS current with their limits.",
     )
     add_speed_argument(p)
     p.add_argument(
@@ -71,4 +76,48 @@ def _format_result(r) -> str:
         f"MSR J = {r.msr:.6g}   E = {r.energy_J:.6g} J per step   {verdict}",
     ]
     lines += [format_constraint(name, c) for name, c in r.constraints.items()]
+    if r.options.model == "physical":
+        lines[2] = lines[2].replace("MSR J", "electrical cost of transport of the leg drives J")
+        if np.isfinite(r.zmp_deviation):
+            lines.append(
+                f"  multibody ZMP within {r.zmp_deviation * 1000:.3g} mm of the planned ZMP"
+            )
+    lines += _joint_table(r)
     return "\n".join(lines)
+
+
+#: Per-joint columns of the text output: report key, heading, unit.
+_COLUMNS = (
+    ("peak_torque", "|tau|", "N m"),
+    ("peak_speed", "|qd|", "rad/s"),
+    ("peak_current", "|i|", "A"),
+    ("peak_voltage", "|u|", "V"),
+    ("peak_motor_speed", "|n qd|", "rad/s"),
+    ("rms_current", "i_rms", "A"),
+)
+
+
+def _joint_table(r) -> list[str]:
+    """Per joint: each peak with its limit and margin (in %), '-' where no limit is given."""
+    if not r.joints:
+        return []
+    head = "  joint               " + "".join(f"{h + ' [' + u + ']':>22s}" for _, h, u in _COLUMNS)
+    lines = ["per joint: peak (limit, margin)", head]
+    for joint, row in r.joints.items():
+        cells = []
+        for key, _, _ in _COLUMNS:
+            e = row[key]
+            if e["limit"] is None:
+                cells.append(f"{e['value']:10.4g} (-)".rjust(22))
+            else:
+                cells.append(f"{e['value']:.4g} ({e['limit']:.4g}, {100 * e['margin']:.0f}%)"
+                             .rjust(22))  # fmt: skip
+        lines.append(f"  {joint:20s}" + "".join(cells))
+    given = [k for k, _, _ in _COLUMNS[2:] if any(row[k]["limit"] is not None
+                                                  for row in r.joints.values())]  # fmt: skip
+    lines.append(
+        "electrical limits from the robot's motors: " + ", ".join(given)
+        if given
+        else "no electrical limits: the robot's description gives no motors with limits"
+    )
+    return lines

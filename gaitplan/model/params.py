@@ -258,7 +258,8 @@ PAPER_DRIVE_ENERGY_ONLY = MotorParams(
     J_m=PAPER_PHYSICAL_MOTOR.J_m,
     tau_c=PAPER_PHYSICAL_MOTOR.tau_c,
 )
-#: The paper robot's bus (docs/model.md, "Physical model"; assumed): half of the braking power comes back.
+#: The paper robot's bus (docs/model.md, "Physical model"; assumed): half of the braking
+#: power comes back.
 PAPER_PHYSICAL_BUS = BusParams(regeneration_efficiency=0.5)
 
 

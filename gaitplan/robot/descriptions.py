@@ -4,7 +4,9 @@ A :class:`RobotDescription` names the URDF (a file, a file inside
 example-robot-data, or the paper's biped built in memory), the folders that
 resolve its meshes, and what a URDF cannot say: the sole size, the sole and
 trunk frames when they cannot be found (see :mod:`gaitplan.robot.biped`), the motor
-and gear ratio of each joint (default: the paper's Maxon motor with n = 100),
+and gear ratio of each joint (default: the paper's Maxon motor with n = 100; under
+the physical model :func:`gaitplan.scoring.problem.default_motor`), the motor of the
+physical model when it differs (its drive losses and electrical limits), the DC bus,
 and the reference configuration that seeds the IK (an SRDF group state,
 ``half_sitting`` where there is one).
 
@@ -24,6 +26,11 @@ or take a built-in (:func:`builtin_robots`, listed by ``gaitplan robots``)::
     n = 100
     [motors.l_knee]                 # one joint
     n = 160
+    [physical_motor]                # the physical model's motor (default: [motor])
+    eta_g = 0.7                     # with its losses and limits (MotorParams fields)
+    U_supply = 24.0
+    [bus]
+    regeneration_efficiency = 0.5   # eps [-]
 
 Nothing is downloaded: example-robot-data must be installed (its share folder
 is found with ``importlib.metadata``).
@@ -41,7 +48,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gaitplan.exceptions import GaitplanError, ParameterError, RobotModelError
-from gaitplan.model.params import FootParams, MotorParams
+from gaitplan.model.params import BusParams, FootParams, MotorParams
 from gaitplan.robot.biped import Robot, load_paper_robot
 
 _TOML_KEYS = {
@@ -60,6 +67,8 @@ _TOML_KEYS = {
     "sole",
     "motor",
     "motors",
+    "physical_motor",
+    "bus",
 }
 _PAPER = "paper"
 
@@ -85,8 +94,12 @@ class RobotDescription:
         sole_length: 2a [m]; None: the footprint found from the foot geometry,
             else the paper's 0.2 m.
         sole_width: 2b [m]; None: likewise, else 0.1 m.
-        motor: The motor of every joint.
+        motor: The motor of every joint; None: the model's default
+            (:func:`gaitplan.scoring.problem.default_motor`).
         motors: Per-joint motors {joint name: MotorParams} overriding ``motor``.
+        physical_motor: The motor of every joint under the physical model (its
+            drive losses and electrical limits), None: ``motor``.
+        bus: The drives' DC bus (physical model), None: the paper robot's assumed one.
         closed_form: False forces the numerical leg path.
         description: One line for ``gaitplan robots``.
         source: The TOML file it was read from (None for a built-in or one built in Python).
@@ -104,8 +117,10 @@ class RobotDescription:
     com_frame: str | None = None
     sole_length: float | None = None  # 2a [m]
     sole_width: float | None = None  # 2b [m]
-    motor: MotorParams = field(default_factory=MotorParams)
+    motor: MotorParams | None = None
     motors: Mapping[str, MotorParams] = field(default_factory=dict)
+    physical_motor: MotorParams | None = None
+    bus: BusParams | None = None
     closed_form: bool = True
     description: str = ""
     source: str | None = None
@@ -119,8 +134,12 @@ class RobotDescription:
                 isinstance(value, int | float) and not isinstance(value, bool) and value > 0
             ):
                 raise ParameterError(name, value, "a length > 0 [m]")
-        if not isinstance(self.motor, MotorParams):
-            raise ParameterError("motor", self.motor, "a MotorParams")
+        for name in ("motor", "physical_motor"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, MotorParams):
+                raise ParameterError(name, value, "a MotorParams")
+        if self.bus is not None and not isinstance(self.bus, BusParams):
+            raise ParameterError("bus", self.bus, "a BusParams")
         for joint, m in self.motors.items():
             if not isinstance(m, MotorParams):
                 raise ParameterError(f"motors[{joint!r}]", m, "a MotorParams")
@@ -189,9 +208,19 @@ class RobotDescription:
             eta=eta,
         )
 
-    def joint_motors(self, joint_names: tuple[str, ...]) -> list[MotorParams]:
-        """One motor per joint of ``joint_names`` (e.g. ``Problem.joint_names``)."""
-        return [self.motors.get(j, self.motor) for j in joint_names]
+    def joint_motors(
+        self, joint_names: tuple[str, ...], model: str = "physical"
+    ) -> list[MotorParams] | None:
+        """One motor per joint of ``joint_names`` (e.g. ``Problem.joint_names``) under
+        ``model`` ("physical" or "paper"); None when the description gives no motor
+        (the problem's default then applies)."""
+        base = self.motor
+        if model == "physical" and self.physical_motor is not None:
+            base = self.physical_motor
+        if base is None and not self.motors:
+            return None
+        base = base if base is not None else MotorParams()
+        return [self.motors.get(j, base) for j in joint_names]
 
     def problem(self, robot: Robot | None = None, *, eta: float | None = None, **kwargs):
         """A :class:`~gaitplan.scoring.problem.Problem` for this robot.
@@ -208,7 +237,11 @@ class RobotDescription:
         if "foot" not in kwargs:
             kwargs["foot"] = self.foot(robot, FootParams().eta if eta is None else eta)
         if "motors" not in kwargs:
-            kwargs["motors"] = self.joint_motors(robot.leg_joint_names)
+            options = kwargs.get("options")
+            model = options.model if options is not None else "physical"
+            kwargs["motors"] = self.joint_motors(robot.leg_joint_names, model)
+        if "bus" not in kwargs:
+            kwargs["bus"] = self.bus
         return Problem(robot, **kwargs)
 
 
@@ -392,11 +425,20 @@ def load_description(path: str | os.PathLike[str]) -> RobotDescription:
         if key in sole:
             kw[f"sole_{key}"] = sole[key]
     try:
-        kw["motor"] = _motor(data.get("motor", {}), MotorParams(), src, "[motor]")
+        if "motor" in data:
+            kw["motor"] = _motor(data["motor"], MotorParams(), src, "[motor]")
+        base = kw.get("motor") or MotorParams()
         kw["motors"] = {
-            joint: _motor(values, kw["motor"], src, f"[motors.{joint}]")
+            joint: _motor(values, base, src, f"[motors.{joint}]")
             for joint, values in dict(data.get("motors", {})).items()
         }
+        if "physical_motor" in data:
+            kw["physical_motor"] = _motor(data["physical_motor"], base, src, "[physical_motor]")
+        if "bus" in data:
+            bus = data["bus"]
+            if not isinstance(bus, dict) or set(bus) - {"regeneration_efficiency"}:
+                raise RobotModelError(src, "[bus] takes only regeneration_efficiency")
+            kw["bus"] = BusParams(**bus)
         return RobotDescription(**kw)
     except GaitplanError as exc:
         if isinstance(exc, RobotModelError) and exc.source == src:

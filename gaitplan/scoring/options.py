@@ -60,6 +60,8 @@ class ModelOptions:
             for name in ("force_convention", "coefficients"):
                 if getattr(self, name) == "as_printed":
                     raise ParameterError(
-                        name, "as_printed", '"physical"/"consistent" under model="physical" '
-                        '(the paper\'s printed reading needs model="paper")'
+                        name,
+                        "as_printed",
+                        '"physical"/"consistent" under model="physical" '
+                        '(the paper\'s printed reading needs model="paper")',
                     )

@@ -35,12 +35,12 @@ from gaitplan.model.params import (
     DEFAULT_CLEARANCE,
     DEFAULT_DSP_RATIO,
     GRAVITY,
-    FootParams,
-    GaitParams,
     PAPER_DRIVE_ENERGY_ONLY,
     PAPER_PHYSICAL_BUS,
     PAPER_PHYSICAL_MOTOR,
     BusParams,
+    FootParams,
+    GaitParams,
     Limits,
     MotorParams,
 )
@@ -52,6 +52,7 @@ from gaitplan.robot.urdf import ROBOT_NAME as PAPER_ROBOT_NAME
 from gaitplan.scoring import drive as drives
 from gaitplan.scoring.constraints import (
     DEFAULT_CONSTRAINTS,
+    LIMIT_CONSTRAINTS,
     Constraint,
     ConstraintResult,
     physical_constraints,
@@ -63,6 +64,7 @@ from gaitplan.scoring.dynamics import (
     whole_body_dynamics,
 )
 from gaitplan.scoring.energy import (
+    JointEnergy,
     integrate,
     joint_power,
     power_coefficients,
@@ -71,9 +73,9 @@ from gaitplan.scoring.energy import (
     supply_power,
 )
 from gaitplan.scoring.fused import fused_reach_margin, fused_scores
+from gaitplan.scoring.limits import LIMIT_NAMES, joint_limits, joint_report
 from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.results import ConstraintSummary, EvalResult, Scores
-from gaitplan.scoring.limits import joint_limits
 from gaitplan.scoring.step import MotionStep, PatternStep
 
 __all__ = ["EvalResult", "ModelOptions", "Problem", "Scores", "evaluate"]
@@ -529,7 +531,14 @@ class Problem:
         run = self._run(GaitBatch.from_params(gait))
         step, sc = run.step, run.scores
         st = step.state
-        energy = step_energy(step.t, step.tau, step.qd, self.coeffs, self.options.regeneration)
+        step = self._with_body(step)
+        if self.physical:
+            energy = _drive_energy(step, self.drive)
+            power = step.drive.power[0]
+        else:
+            energy = step_energy(step.t, step.tau, step.qd, self.coeffs, self.options.regeneration)
+            power = sum(p[0] for p in joint_power(step.tau, step.qd, self.coeffs))
+        extras = self._physical_outputs(step, run.results)
         cons = {
             c.name: ConstraintSummary(
                 ok=bool(sc.ok[c.name][0]),
@@ -582,9 +591,103 @@ class Problem:
             q=step.q[0],
             qd=step.qd[0],
             tau=step.tau[0],
-            power=sum(p[0] for p in joint_power(step.tau, step.qd, self.coeffs)),
+            power=power,
             settings=self.settings(),
+            **extras,
         )
+
+    def _with_body(self, step: MotionStep) -> MotionStep:
+        """``step`` (K = 1) with its whole-body motion and drive state: under the paper's
+        model the lumped model's (the robot read massless; currents and voltages of
+        section 8's motor)."""
+        if step.body is not None or not step.has_motion[0]:
+            return step
+        try:
+            body = self.body_motion(step, np.array([0]), massless=True)
+        except UnreachablePoseError:
+            return step
+        drive = drives.drive_state(step.tau, step.qd, body.qdd, self.drive)
+        return replace(step, body=body, drive=drive)
+
+    def _physical_outputs(self, step: MotionStep, results: dict) -> dict:
+        """EvalResult's fields of the physical model for one candidate (NaN without motion)."""
+        n, nj = step.t.shape[1], len(self.joint_names)
+        nq, nv = self.robot.model.nq, self.robot.model.nv
+        body, drive = step.body, step.drive
+        if body is None or drive is None:
+            nan = {"qdd": (n, nj), "current": (n, nj), "voltage": (n, nj),
+                   "motor_speed": (n, nj), "base": (n, 3), "zmp_mb": (n, 2),
+                   "wrench_left": (n, 6), "wrench_right": (n, 6), "q_full": (n, nq),
+                   "v_full": (n, nv), "a_full": (n, nv)}  # fmt: skip
+            out = {k: np.full(shape, np.nan) for k, shape in nan.items()}
+            out["limits"] = {name: _limit_entry(None, False) for name in LIMIT_NAMES}
+            out["joints"] = {}
+            return out
+        limits = {}
+        for name, cls in LIMIT_CONSTRAINTS.items():
+            if name in results:
+                limits[name] = _limit_entry(results[name], True)
+                continue
+            con = cls()
+            has_limit = name in {c.name for c in physical_constraints(self)}
+            limits[name] = _limit_entry(con.evaluate(step) if has_limit else None, False)
+        return {
+            "qdd": body.qdd[0],
+            "current": drive.current[0],
+            "voltage": drive.voltage[0],
+            "motor_speed": drive.omega_m[0],
+            "base": body.base[0],
+            "zmp_mb": body.zmp[0],
+            "wrench_left": body.wrench_left[0],
+            "wrench_right": body.wrench_right[0],
+            "q_full": body.q_full[0],
+            "v_full": body.v_full[0],
+            "a_full": body.a_full[0],
+            "limits": limits,
+            "joints": joint_report(
+                self.joint_names,
+                step.t[0],
+                step.tau[0],
+                step.qd[0],
+                drive.current[0],
+                drive.voltage[0],
+                drive.omega_m[0],
+                self.joint_limits,
+                self.drive,
+            ),
+        }
+
+
+def _limit_entry(result: ConstraintResult | None, enforced: bool) -> dict:
+    """``limits.<name>`` of :class:`EvalResult`: ok, worst, limit (None: no such limit)."""
+    if result is None:
+        return {"ok": True, "worst": None, "limit": None, "enforced": False}
+    worst = float(np.asarray(result.worst).reshape(-1)[0])
+    return {
+        "ok": bool(np.asarray(result.ok).reshape(-1)[0]),
+        "worst": worst if math.isfinite(worst) else None,
+        "limit": float(result.limit),
+        "enforced": enforced,
+    }
+
+
+def _drive_energy(step: MotionStep, drive: drives.DriveParams) -> JointEnergy:
+    """Per-joint energies of one step under the physical model [J], (K, J).
+
+    heat: the integral of R_a i^2; mechanical: of tau qd; viscous: the drive's
+    other losses (gear, Coulomb and viscous friction, rotor inertia); total: of u i.
+    """
+    t = step.t
+
+    def integral(x):
+        return integrate(np.swapaxes(x, -1, -2), t[:, None, :])
+
+    d = step.drive
+    heat = integral(drive.R_a * d.current**2)
+    mechanical = integral(step.tau * step.qd)
+    total = integral(d.power)
+    return JointEnergy(heat=heat, mechanical=mechanical, viscous=total - heat - mechanical,
+                       total=total)  # fmt: skip
 
 
 def default_motor(robot: Robot, options: ModelOptions) -> MotorParams:

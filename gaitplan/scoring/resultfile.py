@@ -34,10 +34,11 @@ import numpy as np
 
 from gaitplan.exceptions import GaitplanError, ResultFileError
 
-#: Format tag of the result files written now (2: with the problem's settings).
-RESULT_FORMAT = "gaitplan.EvalResult/2"
+#: Format tag of the result files written now (2: with the problem's settings; 3: with
+#: the whole body and the drives of the physical model).
+RESULT_FORMAT = "gaitplan.EvalResult/3"
 #: The format tags read (a field added since the first has a default for older files).
-READABLE_FORMATS = ("gaitplan.EvalResult/1", RESULT_FORMAT)
+READABLE_FORMATS = ("gaitplan.EvalResult/1", "gaitplan.EvalResult/2", RESULT_FORMAT)
 
 #: Most samples (rows of ``t``) a result may have.
 MAX_SAMPLES = 200_000
@@ -65,6 +66,14 @@ _COLUMNS = {
     "qd": "J",
     "tau": "J",
     "power": "J",
+    "qdd": "J",
+    "current": "J",
+    "voltage": "J",
+    "motor_speed": "J",
+    "base": 3,
+    "zmp_mb": 2,
+    "wrench_left": 6,
+    "wrench_right": 6,
 }
 
 
@@ -73,6 +82,7 @@ def read_result(
     cls: type,
     arrays: tuple[str, ...],
     formats: tuple[str, ...] = READABLE_FORMATS,
+    optional: tuple[str, ...] = (),
 ) -> dict:
     """The constructor arguments of ``cls`` stored in the result file ``path``, checked.
 
@@ -81,6 +91,7 @@ def read_result(
         cls: The result dataclass (its field types are the metadata schema).
         arrays: The names of its array fields (stored as .npy members).
         formats: The accepted format tags.
+        optional: Array fields that files of earlier formats lack (their defaults then).
 
     Raises:
         ResultFileError: the file is missing, not a result archive, corrupt, too
@@ -92,15 +103,20 @@ def read_result(
         raise ResultFileError(path, "no such file")
     try:
         with zipfile.ZipFile(path) as zf:
-            return _read(path, zf, cls, arrays, formats)
+            return _read(path, zf, cls, arrays, formats, optional)
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError) as exc:
         raise ResultFileError(
             path, f"not a readable result file (corrupt archive: {exc})"
         ) from None
 
 
-def _read(path: Path, zf: zipfile.ZipFile, cls: type, arrays: tuple[str, ...], formats) -> dict:
+def _read(
+    path: Path, zf: zipfile.ZipFile, cls: type, arrays: tuple[str, ...], formats, optional=()
+) -> dict:
     infos = {i.filename: i for i in zf.infolist()}
+    present = tuple(n for n in optional if f"{n}.npy" in infos)
+    exclude = set(arrays) | set(optional)
+    arrays = (*arrays, *present)
     for name in ("meta", *arrays):
         if f"{name}.npy" not in infos:
             raise ResultFileError(path, f"not a gaitplan result file (no member {name!r})")
@@ -127,7 +143,7 @@ def _read(path: Path, zf: zipfile.ZipFile, cls: type, arrays: tuple[str, ...], f
             if tag is None
             else f"format {tag!r} is not one this version reads ({', '.join(formats)})",
         )
-    kwargs = _check_fields(path, cls, meta, "meta", exclude=set(arrays), build=False)
+    kwargs = _check_fields(path, cls, meta, "meta", exclude=exclude, build=False)
     n_joints = len(kwargs["joint_names"])
     if n_joints > MAX_COLUMNS:
         raise ResultFileError(path, f"meta.joint_names: more than {MAX_COLUMNS} joints")

@@ -97,6 +97,11 @@ class ConstraintSummary:
         }
 
 
+def _empty() -> np.ndarray:
+    """Default of the arrays that files of earlier formats do not hold."""
+    return np.zeros((0, 0))
+
+
 @dataclass(frozen=True)
 class EvalResult:
     """One evaluated step (left foot supporting, t from -T/2 to T/2; docs/model.md, "Frames").
@@ -148,6 +153,24 @@ class EvalResult:
     power: np.ndarray  # (N, 12) electrical power per joint [W]
     # provenance
     settings: dict = field(default_factory=dict)  # problem_settings of its problem
+    # whole body and drives (docs/model.md, "Physical model"; under the paper's model the
+    # lumped model's; empty in files written before they were recorded)
+    qdd: np.ndarray = field(default_factory=_empty)  # (N, 12) [rad/s^2]
+    current: np.ndarray = field(default_factory=_empty)  # (N, 12) motor current [A]
+    voltage: np.ndarray = field(default_factory=_empty)  # (N, 12) motor voltage [V]
+    motor_speed: np.ndarray = field(default_factory=_empty)  # (N, 12) n qd [rad/s]
+    base: np.ndarray = field(default_factory=_empty)  # (N, 3) root link origin [m]
+    zmp_mb: np.ndarray = field(default_factory=_empty)  # (N, 2) multibody ZMP [m]
+    # ground wrenches [f; m about the sole centre], world axes, (N, 6) [N, N m]
+    wrench_left: np.ndarray = field(default_factory=_empty)
+    wrench_right: np.ndarray = field(default_factory=_empty)
+    q_full: np.ndarray = field(
+        default_factory=_empty
+    )  # (N, nq) Pinocchio configuration, free-flyer root
+    v_full: np.ndarray = field(default_factory=_empty)  # (N, nv) [m/s, rad/s]
+    a_full: np.ndarray = field(default_factory=_empty)  # (N, nv) [m/s^2, rad/s^2]
+    limits: dict = field(default_factory=dict)  # name -> {ok, worst, limit, enforced}
+    joints: dict = field(default_factory=dict)  # joint -> quantity -> {value, limit, margin}
 
     @property
     def period(self) -> float:
@@ -161,6 +184,14 @@ class EvalResult:
         if not math.isfinite(self.msr):
             why.append("msr not finite")
         return why
+
+    @property
+    def zmp_deviation(self) -> float:
+        """Largest distance between the multibody and the planned ZMP over the step [m]
+        (NaN when not recorded)."""
+        if self.zmp_mb.size == 0 or not np.isfinite(self.zmp_mb).all():
+            return math.nan
+        return float(np.hypot(*(self.zmp_mb - self.zmp).T).max())
 
     def summary(self) -> dict:
         """JSON-ready scores and parameters (no trajectories)."""
@@ -177,6 +208,9 @@ class EvalResult:
             "feasible": bool(self.feasible),
             "infeasible_because": self.infeasible_because(),
             "constraints": {n: c.as_dict() for n, c in self.constraints.items()},
+            "limits": self.limits,
+            "joints": self.joints,
+            "zmp_multibody_deviation_m": json_number(self.zmp_deviation),
             "joint_energy_J": {
                 name: {
                     "total": json_number(self.joint_energy[i]),
@@ -191,12 +225,16 @@ class EvalResult:
     # -- files ------------------------------------------------------------
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write a lossless .npz (arrays as they are, the rest as JSON), atomically."""
-        meta = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _ARRAYS}
+        stored = _ARRAYS + _PHYSICAL_ARRAYS
+        meta = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in stored}
         meta["options"] = asdict(self.options)
         meta["constraints"] = {n: asdict(c) for n, c in self.constraints.items()}
         meta["joint_names"] = list(self.joint_names)
         meta["format"] = RESULT_FORMAT
         arrays = {name: getattr(self, name) for name in _ARRAYS}
+        # the physical arrays where this result holds them (not in results rebuilt from
+        # files of earlier formats)
+        arrays.update({n: getattr(self, n) for n in _PHYSICAL_ARRAYS if getattr(self, n).size})
         path = Path(path)
 
         def write(f):
@@ -215,7 +253,7 @@ class EvalResult:
             ResultFileError: not such a file, or a member or field is not what it
                 should be (see :mod:`gaitplan.scoring.resultfile`).
         """
-        return cls(**read_result(path, cls, _ARRAYS))
+        return cls(**read_result(path, cls, _ARRAYS, optional=_PHYSICAL_ARRAYS))
 
     def csv_columns(self) -> list[str]:
         """Column names of :meth:`to_csv`."""
@@ -223,6 +261,11 @@ class EvalResult:
         cols += ["zmp_x", "zmp_y", "left_sole_x", "left_sole_y", "left_sole_z"]
         cols += ["right_sole_x", "right_sole_y", "right_sole_z", "w_support"]
         for prefix in ("q", "qd", "tau"):
+            cols += [f"{prefix}_{j}" for j in self.joint_names]
+        cols += ["base_x", "base_y", "base_z", "zmp_mb_x", "zmp_mb_y"]
+        for side in ("left", "right"):
+            cols += [f"{k}_{side}_{a}" for k in ("f", "m") for a in "xyz"]
+        for prefix in ("qdd", "i", "u"):
             cols += [f"{prefix}_{j}" for j in self.joint_names]
         return cols
 
@@ -241,8 +284,16 @@ class EvalResult:
                 self.q,
                 self.qd,
                 self.tau,
+                *(self._samples(name, k) for name, k in _CSV_PHYSICAL),
             ]
         )
+
+    def _samples(self, name: str, columns: int) -> np.ndarray:
+        """The (N, columns) array ``name``, NaN when this result does not hold it."""
+        value = getattr(self, name)
+        if value.size == 0:
+            return np.full((self.t.size, columns), np.nan)
+        return value
 
     def to_csv(self, path: str | os.PathLike[str]) -> Path:
         """Write the sampled step, one row per sample, SI units, atomically.
@@ -261,6 +312,31 @@ class EvalResult:
 
         return atomic_write(path, write)
 
+
+#: Arrays of the physical model (absent from files of formats 1 and 2).
+_PHYSICAL_ARRAYS = (
+    "qdd",
+    "current",
+    "voltage",
+    "motor_speed",
+    "base",
+    "zmp_mb",
+    "wrench_left",
+    "wrench_right",
+    "q_full",
+    "v_full",
+    "a_full",
+)
+#: The physical arrays in the CSV, after the paper's columns, with their column counts.
+_CSV_PHYSICAL = (
+    ("base", 3),
+    ("zmp_mb", 2),
+    ("wrench_left", 6),
+    ("wrench_right", 6),
+    ("qdd", 12),
+    ("current", 12),
+    ("voltage", 12),
+)
 
 #: The array fields of an EvalResult (stored as .npz arrays; the rest goes in its JSON).
 _ARRAYS = (

@@ -35,12 +35,26 @@ from gaitplan.scoring.constraints.zmp import ZMPStability
 #: The model's constraints, in the paper's order (section II.2): GC, SC, FFL, YML.
 DEFAULT_CONSTRAINTS: tuple[Constraint, ...] = (Geometry(), ZMPStability(), Friction(), YawMoment())
 
+#: The joint and actuator limits of the physical model by name, in the order of
+#: :data:`gaitplan.scoring.limits.LIMIT_NAMES`.
+_LIMIT_CLASSES = (
+    JointPositionLimit,
+    JointVelocityLimit,
+    JointEffortLimit,
+    MotorSpeedLimit,
+    VoltageLimit,
+    CurrentLimit,
+    RMSCurrentLimit,
+)
+LIMIT_CONSTRAINTS: dict[str, type[Constraint]] = {c.name: c for c in _LIMIT_CLASSES}
+
 #: Their names (the keys of results and JSON).
 CONSTRAINT_NAMES: tuple[str, ...] = tuple(c.name for c in DEFAULT_CONSTRAINTS)
 
 __all__ = [
     "CONSTRAINT_NAMES",
     "DEFAULT_CONSTRAINTS",
+    "LIMIT_CONSTRAINTS",
     "Constraint",
     "ConstraintResult",
     "ContactFriction",
