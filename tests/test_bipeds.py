@@ -18,6 +18,7 @@ from gaitplan.exceptions import RobotModelError
 from gaitplan.robot.biped import Robot
 from gaitplan.robot.descriptions import builtin_robots, example_robot_data_dir, load_description
 from gaitplan.robot.kinematics import configuration, leg_motion
+from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import Bounds, optimize
 
@@ -26,12 +27,15 @@ BIPEDS = ("talos", "romeo", "g1", "icub")
 #: How each maker names its left leg's joints: an independent check of the sides.
 LEFT_MARK = {"talos": "left", "romeo": "L", "g1": "left", "icub": "l_"}
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
+#: The paper's model.
+PAPER = ModelOptions(model="paper")
 
 
 @pytest.fixture(scope="module")
 def problems() -> dict[str, Problem]:
-    """The four robots' problems (built-in descriptions)."""
-    return {name: builtin_robots()[name].problem() for name in BIPEDS}
+    """The four robots' problems (built-in descriptions) under the paper's model (these
+    tests check its section 7: the trunk COM on the planned COM, massless-leg torques)."""
+    return {name: builtin_robots()[name].problem(options=PAPER) for name in BIPEDS}
 
 
 def _walk_gait(problem: Problem) -> tuple[float, float, float]:
@@ -141,9 +145,9 @@ def test_paper_robot_through_the_generic_path(tmp_path, paper_robot):
         "[sole]\nlength = 0.2\nwidth = 0.1\n"
     )
     desc = load_description(toml)
-    generic = desc.problem()
+    generic = desc.problem(options=PAPER)
     assert not generic.robot.allow_closed_form
-    builtin = Problem(paper_robot)
+    builtin = Problem(paper_robot, options=PAPER)
     S, z = np.array([0.2, 0.35, 0.5]), np.array([0.55, 0.6, 0.65])
     a, b = generic.score(0.8, S, z), builtin.score(0.8, S, z)
     assert np.isfinite(b.msr).all()

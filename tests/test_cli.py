@@ -45,8 +45,9 @@ def test_evaluate_save_and_csv_agree(capsys, tmp_path):
 
 def test_model_options_change_the_result(capsys):
     """An option reaches the model: as-printed coefficients cost n = 100 times more heat."""
-    _, out1, _ = _run(capsys, ["evaluate", *GAIT, "--json"])
-    _, out2, _ = _run(capsys, ["evaluate", *GAIT, "--json", "--coefficients", "as_printed"])
+    paper = ["--model", "paper"]
+    _, out1, _ = _run(capsys, ["evaluate", *GAIT, *paper, "--json"])
+    _, out2, _ = _run(capsys, ["evaluate", *GAIT, *paper, "--json", "--coefficients", "as_printed"])
     a, b = json.loads(out1), json.loads(out2)
     assert b["options"]["coefficients"] == "as_printed"
     # With F_v = 0 and regeneration the net energy is the heat, whose coefficient is n times larger.
@@ -97,19 +98,23 @@ def test_run_writes_the_table_trajectories_and_plots(capsys, tmp_path):
     """The main job writes the table (CSV, JSON), one .npz per feasible speed and the plots."""
     out = tmp_path / "res"
     code, stdout, err = _run(
-        capsys, ["run", "--speeds", "0.4,1.0", "--out", str(out), "--workers", "1", "--quiet"]
+        capsys, ["run", "--speeds", "0.4,0.6", "--out", str(out), "--workers", "1", "--quiet"]
     )
     assert code == 0, err
     rows = json.loads((out / "optimal_gaits.json").read_text())
-    assert [r["speed"] for r in rows] == [0.4, 1.0]
+    assert [r["speed"] for r in rows] == [0.4, 0.6]
     header = (out / "optimal_gaits.csv").read_text().splitlines()[0].split(",")
     assert header == ["speed", "step_length", "com_height", "step_time", "msr", "feasible",
-                      "binding"]  # fmt: skip
+                      "binding", "step_rate", "binding_limit"]  # fmt: skip
     for r in rows:
         assert r["feasible"]
         res = EvalResult.load(out / "trajectories" / f"V{r['speed']:.2f}.npz")
         assert res.msr == pytest.approx(r["msr"], rel=1e-9)
         assert r["step_time"] == pytest.approx(r["step_length"] / r["speed"])
+        assert r["step_rate"] == pytest.approx(1.0 / r["step_time"])
+    top = json.loads((out / "top_speed.json").read_text())
+    assert top["top_speed"] == 0.6 and top["next_speed"] is None
+    assert "top feasible speed 0.60 m/s" in stdout
     for png in ("fig6_optimum_vs_speed.png", "fig5_feasibility_V0.40.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "0.40" in stdout

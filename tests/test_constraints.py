@@ -26,6 +26,7 @@ from gaitplan.scoring.constraints import (
 from gaitplan.scoring.constraints.friction import friction
 from gaitplan.scoring.constraints.yaw import yaw_moment, yaw_moment_values
 from gaitplan.scoring.constraints.zmp import zmp_stability
+from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import optimize
 
@@ -33,6 +34,9 @@ G = 9.81
 GAIT = GaitParams(0.4, 0.3, 0.5)
 FOOT = FootParams()
 MASS = 60.0
+
+#: The paper's model (these tests check its constraints and pipeline).
+PAPER = ModelOptions(model="paper")
 
 
 def _with_zmp(pat, p, q, phase, xdd=None, ydd=None):
@@ -264,7 +268,7 @@ class PeakTorque(Constraint):
 
 @pytest.fixture(scope="module")
 def paper_problem(paper_robot):
-    return Problem(paper_robot)
+    return Problem(paper_robot, options=PAPER)
 
 
 def test_the_registry_is_one_list_of_named_constraints(paper_problem):
@@ -286,7 +290,7 @@ def test_a_new_constraint_binds_in_the_report_and_shows_in_the_legend(paper_robo
     cutting exactly the rows above 0.8 m, and the plot's legend names it with its symbol."""
     from gaitplan.viz.plots import feasibility_figure
 
-    problem = Problem(paper_robot, constraints=[*DEFAULT_CONSTRAINTS, ComHeight()])
+    problem = Problem(paper_robot, options=PAPER, constraints=[*DEFAULT_CONSTRAINTS, ComHeight()])
     opt = optimize(problem, 0.4, grid_shape=(12, 13))  # a grid row at z_c = 0.808 m
     assert opt.feasible and "com_height" in opt.binding
     assert 0.8 - 1e-4 <= opt.com_height <= 0.8 + 1e-9
@@ -341,7 +345,7 @@ def test_the_kinematics_runs_once_per_score(paper_robot, monkeypatch):
         return real(robot, leg, com, *args, **kwargs)
 
     monkeypatch.setattr(problem_module, "leg_motion", counting)
-    problem = Problem(paper_robot, constraints=[*DEFAULT_CONSTRAINTS, PeakTorque()])
+    problem = Problem(paper_robot, options=PAPER, constraints=[*DEFAULT_CONSTRAINTS, PeakTorque()])
     s = problem.score(0.6, [0.3, 1.2, 0.3], [0.7, 0.84, 0.6])
     assert list(s.ok["geometry"]) == [True, False, True]
     assert calls == [2, 2]
@@ -355,7 +359,7 @@ def test_a_kinematics_failure_is_a_gc_failure(paper_robot, monkeypatch):
     from gaitplan.exceptions import UnreachablePoseError
     from gaitplan.scoring.fused import numpy_pipeline
 
-    problem = Problem(paper_robot)
+    problem = Problem(paper_robot, options=PAPER)
     S, z = np.array([0.3, 0.3, 0.3]), np.array([0.65, 0.705, 0.75])
     with numpy_pipeline():  # the failure is injected into the numpy pipeline's kinematics
         clean = problem.score(0.5, S, z)

@@ -11,9 +11,13 @@ from gaitplan.model.params import FootParams
 from gaitplan.scoring.problem import EvalResult, ModelOptions, Problem
 
 
+#: The paper's model: most tests here check its numbers and its section 7.
+PAPER = ModelOptions(model="paper")
+
+
 @pytest.fixture(scope="module")
 def problem(paper_robot):
-    return Problem(paper_robot)
+    return Problem(paper_robot, options=PAPER)
 
 
 @pytest.fixture(scope="module")
@@ -56,9 +60,9 @@ def test_swing_leg_carries_no_torque_in_single_support(result):
 @pytest.mark.parametrize("method", ["proposed", "fixed"])
 def test_fast_path_equals_pinocchio_reference(paper_robot, method):
     """The closed-form path and the per-sample Pinocchio path give the same MSR to 1e-9."""
-    opts = ModelOptions(method=method, n_samples=60)
+    opts = ModelOptions(method=method, n_samples=60, model="paper")
     fast = Problem(paper_robot, options=opts).evaluate(0.6, 0.4, 0.6)
-    ref_opts = ModelOptions(method=method, n_samples=60, kinematics="reference")
+    ref_opts = ModelOptions(method=method, n_samples=60, kinematics="reference", model="paper")
     ref = Problem(paper_robot, options=ref_opts).evaluate(0.6, 0.4, 0.6)
     assert fast.msr == pytest.approx(ref.msr, rel=1e-9)
     np.testing.assert_allclose(fast.q, ref.q, atol=1e-9)
@@ -69,9 +73,10 @@ def test_fast_path_equals_pinocchio_reference(paper_robot, method):
 )
 def test_time_grid_is_converged(paper_robot, speed, S, z):
     """Halving the time step of the default grid changes the MSR by less than 0.1 %."""
-    base = Problem(paper_robot).evaluate(speed, S, z)
+    base = Problem(paper_robot, options=PAPER).evaluate(speed, S, z)
     n = base.options.n_samples
-    fine = Problem(paper_robot, options=ModelOptions(n_samples=2 * n)).evaluate(speed, S, z)
+    fine_opts = ModelOptions(n_samples=2 * n, model="paper")
+    fine = Problem(paper_robot, options=fine_opts).evaluate(speed, S, z)
     assert math.isfinite(base.msr)
     assert abs(base.msr - fine.msr) / fine.msr < 1e-3
 
@@ -82,7 +87,8 @@ def _short_shank_problem() -> Problem:
     from gaitplan.robot.biped import Robot
     from gaitplan.robot.urdf import paper_biped_urdf
 
-    return Problem(Robot.from_urdf(paper_biped_urdf(BipedParams(thigh=0.45, shank=0.15))))
+    robot = Robot.from_urdf(paper_biped_urdf(BipedParams(thigh=0.45, shank=0.15)))
+    return Problem(robot, options=PAPER)
 
 
 def _assert_score_is_evaluate(problem: Problem, speed: float, S, z) -> None:
@@ -97,15 +103,24 @@ def _assert_score_is_evaluate(problem: Problem, speed: float, S, z) -> None:
         for n in problem.constraint_names:
             c = r.constraints[n]
             assert bool(s.ok[n][k]) == c.ok, (n, S[k], z[k])
-            assert s.worst[n][k] == pytest.approx(c.worst, rel=1e-12, abs=1e-15)
+            # a motion constraint is not judged (NaN) where there is no motion
+            assert s.worst[n][k] == pytest.approx(c.worst, rel=1e-12, abs=1e-15, nan_ok=True)
             # The step is mirror-symmetric in time (every constraint's value is even in t),
             # so a worst value is reached at t and -t: round-off picks which is reported.
-            assert abs(s.time[n][k]) == pytest.approx(abs(c.time), abs=1e-15)
-            assert s.margin[n][k] == pytest.approx(c.margin, rel=1e-12, abs=1e-15)
+            assert abs(s.time[n][k]) == pytest.approx(abs(c.time), abs=1e-15, nan_ok=True)
+            assert s.margin[n][k] == pytest.approx(c.margin, rel=1e-12, abs=1e-15, nan_ok=True)
         assert r.constraints["geometry"].ok == bool(np.isfinite(r.q).all())
 
 
-@pytest.mark.parametrize("make", [lambda: None, _short_shank_problem], ids=["paper", "short_shank"])
+def _physical_problem() -> Problem:
+    """The paper's robot under the physical model (its drives' limits among the verdicts)."""
+    return Problem()
+
+
+@pytest.mark.parametrize(
+    "make", [lambda: None, _short_shank_problem, _physical_problem],
+    ids=["paper", "short_shank", "physical"],
+)  # fmt: skip
 def test_score_and_evaluate_agree_over_the_search_box(paper_robot, make):
     """score (batched) and evaluate (one candidate) give the same MSR, verdicts, worst values,
     times and margins on a seeded random sample of the search box, with heights near both ends
@@ -113,7 +128,7 @@ def test_score_and_evaluate_agree_over_the_search_box(paper_robot, make):
     reaches less far than standing, and its swing foot rises by C)."""
     from gaitplan.search.optimizer import default_bounds
 
-    problem = make() or Problem(paper_robot)
+    problem = make() or Problem(paper_robot, options=PAPER)
     rng = np.random.default_rng(20261216)
     b = default_bounds(problem)
     lo, hi = problem.com_height_range()
@@ -170,7 +185,7 @@ def test_the_shortest_reach_follows_the_knee_limit(paper_urdf):
     robot = Robot.from_urdf(urdf)
     for leg in robot.legs.values():
         assert leg.min_length == pytest.approx(0.6 * math.cos(1.0), abs=1e-12)
-    problem = Problem(robot)
+    problem = Problem(robot, options=PAPER)
     lo, _ = problem.com_height_range()
     assert lo == pytest.approx(0.25 + 0.6 * math.cos(1.0) + 0.01 * 0.6, abs=1e-12)
     s = problem.score(0.4, [0.05, 0.05], [lo - 1e-3, lo + 0.05])
@@ -214,8 +229,16 @@ def test_csv_is_lossless(tmp_path, result):
         "zmp_x", "zmp_y", "left_sole_x", "left_sole_y", "left_sole_z",
         "right_sole_x", "right_sole_y", "right_sole_z", "w_support",
     ]  # fmt: skip
-    assert len(header) == 17 + 3 * 12
-    assert f"tau_{result.joint_names[0]}" in header
+    j = result.joint_names
+    paper = 17 + 3 * 12
+    assert header[paper - 12 : paper] == [f"tau_{n}" for n in j]
+    assert header[paper : paper + 17] == [
+        "base_x", "base_y", "base_z", "zmp_mb_x", "zmp_mb_y",
+        "f_left_x", "f_left_y", "f_left_z", "m_left_x", "m_left_y", "m_left_z",
+        "f_right_x", "f_right_y", "f_right_z", "m_right_x", "m_right_y", "m_right_z",
+    ]  # fmt: skip
+    assert header[paper + 17 :] == [f"{p}_{n}" for p in ("qdd", "i", "u") for n in j]
+    assert np.isfinite(result.csv_table()).all()
     table = np.array(rows[1:], dtype=float)
     np.testing.assert_array_equal(table, result.csv_table())
     assert table[0, 0] == pytest.approx(-result.period / 2)
@@ -250,10 +273,11 @@ def test_evaluate_shortcut_equals_problem_evaluate(paper_robot):
     """gaitplan.evaluate(...) is Problem(...).evaluate(...) with the same options."""
     import gaitplan
 
-    a = gaitplan.evaluate(0.5, 0.3, 0.6, robot=paper_robot, eta=0.3, force_convention="as_printed")
-    p = Problem(
-        paper_robot, foot=FootParams(eta=0.3), options=ModelOptions(force_convention="as_printed")
+    a = gaitplan.evaluate(
+        0.5, 0.3, 0.6, robot=paper_robot, eta=0.3, force_convention="as_printed", model="paper"
     )
+    opts = ModelOptions(force_convention="as_printed", model="paper")
+    p = Problem(paper_robot, foot=FootParams(eta=0.3), options=opts)
     b = p.evaluate(0.5, 0.3, 0.6)
     assert a.msr == b.msr and a.eta == 0.3
 

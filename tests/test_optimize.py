@@ -3,13 +3,18 @@
 import numpy as np
 import pytest
 
+from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import Bounds, default_bounds, optimize
 
 
+#: The paper's model (these tests check the optimiser on its smooth objective).
+PAPER = ModelOptions(model="paper")
+
+
 @pytest.fixture(scope="module")
 def problem(paper_robot):
-    return Problem(paper_robot)
+    return Problem(paper_robot, options=PAPER)
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +76,7 @@ def test_interior_optimum_beats_a_fine_grid_around_it(paper_robot):
     """With viscous friction the optimum at 1.7 m/s leaves the bounds: no grid point beats it."""
     from gaitplan.model.params import MotorParams
 
-    problem = Problem(paper_robot, motors=MotorParams(F_v=1e-4))
+    problem = Problem(paper_robot, motors=MotorParams(F_v=1e-4), options=PAPER)
     opt = optimize(problem, 1.7)
     assert opt.feasible and not any(b.startswith(("S_", "z_c_")) for b in opt.binding)
     S = opt.step_length + np.arange(-0.01, 0.01001, 0.001)
@@ -96,7 +101,8 @@ def test_default_box_is_the_papers_and_follows_a_taller_robot(problem):
     from gaitplan.robot.urdf import paper_biped_urdf
 
     assert default_bounds(problem) == Bounds()
-    tall = Problem(Robot.from_urdf(paper_biped_urdf(BipedParams(thigh=0.45, shank=0.45))))
+    tall_robot = Robot.from_urdf(paper_biped_urdf(BipedParams(thigh=0.45, shank=0.45)))
+    tall = Problem(tall_robot, options=PAPER)
     box = default_bounds(tall)
     lo, hi = tall.com_height_range()
     assert box.com_height[0] > lo and box.com_height[1] >= hi

@@ -44,6 +44,7 @@ def unusual_problem() -> Problem:
             coefficients="as_printed",
             regeneration=False,
             n_samples=48,
+            model="paper",
         ),
         step_width=0.14,
         clearance=0.04,

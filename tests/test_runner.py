@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from gaitplan.exceptions import ParameterError, ResultFileError, UnreachablePoseError
+from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.runner import (
     FeasibilityMapJob,
@@ -46,7 +47,7 @@ class WhoJob:
 
 @pytest.fixture(scope="module")
 def problems(paper_robot) -> dict[str, Problem]:
-    base = Problem(robot=paper_robot)
+    base = Problem(robot=paper_robot, options=ModelOptions(model="paper"))
     return {"eta60": base, "eta40": base.replace(foot=replace(base.foot, eta=0.4))}
 
 

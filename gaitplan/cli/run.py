@@ -75,7 +75,13 @@ def _run_run(args: argparse.Namespace) -> int:
 
     from gaitplan.interrupts import signals_raise
     from gaitplan.result_folder import ResultFolder
-    from gaitplan.search.main_job import format_table, run_speed_sweep, table_rows
+    from gaitplan.search.main_job import (
+        format_table,
+        format_top_speed,
+        run_speed_sweep,
+        table_rows,
+        top_speed,
+    )
     from gaitplan.search.runner import make_executor, stop_executor
 
     # An unusable output folder is refused here, before any work, leaving nothing behind.
@@ -100,9 +106,11 @@ def _run_run(args: argparse.Namespace) -> int:
             ok = True
         finally:
             stop_executor(executor, interrupted=not ok)
+    top = top_speed(out.optima)
     if args.json:
-        emit_json({"table": table_rows(out.optima), "out_dir": str(out.out_dir)})
+        emit_json({"table": table_rows(out.optima), "top_speed": top, "out_dir": str(out.out_dir)})
     else:
         print(format_table(out.optima))
+        print(format_top_speed(top))
         print(f"wrote {len(out.files)} files to {out.out_dir}/")
     return 0

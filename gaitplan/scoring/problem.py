@@ -48,7 +48,6 @@ from gaitplan.model.pattern import GaitBatch
 from gaitplan.model.swing import swing_foot, swing_foot_acceleration
 from gaitplan.robot.biped import Robot, load_paper_robot
 from gaitplan.robot.kinematics import leg_motion
-from gaitplan.robot.urdf import ROBOT_NAME as PAPER_ROBOT_NAME
 from gaitplan.scoring import drive as drives
 from gaitplan.scoring.constraints import (
     DEFAULT_CONSTRAINTS,
@@ -690,6 +689,10 @@ def _drive_energy(step: MotionStep, drive: drives.DriveParams) -> JointEnergy:
                        total=total)  # fmt: skip
 
 
+#: gaitplan.robot.urdf.ROBOT_NAME (not imported from there: that module needs yourdfpy).
+_PAPER_ROBOT_NAME = "paper_biped"
+
+
 def default_motor(robot: Robot, options: ModelOptions) -> MotorParams:
     """The motor of every joint when the problem is given none.
 
@@ -701,7 +704,7 @@ def default_motor(robot: Robot, options: ModelOptions) -> MotorParams:
     """
     if options.model == "paper":
         return MotorParams()
-    if robot.model.name == PAPER_ROBOT_NAME:
+    if robot.model.name == _PAPER_ROBOT_NAME:
         return PAPER_PHYSICAL_MOTOR
     return PAPER_DRIVE_ENERGY_ONLY
 
@@ -739,6 +742,7 @@ def evaluate(
     regeneration: bool = True,
     motors: MotorParams | Sequence[MotorParams] | None = None,
     limits: Limits | None = None,
+    model: str = "physical",
     **problem_kwargs,
 ) -> EvalResult:
     """One candidate gait, evaluated: a shortcut for ``Problem(...).evaluate(V, S, z_c)``.
@@ -755,6 +759,7 @@ def evaluate(
         regeneration: Whether braking joints return energy.
         motors: One motor for every joint, or one per joint.
         limits: mu, Y_max, leg margin.
+        model: "physical" or "paper" (docs/model.md, "Physical model").
         **problem_kwargs: Further :class:`Problem` arguments (step_width, clearance, ...).
     """
     problem = Problem(
@@ -767,6 +772,7 @@ def evaluate(
             force_convention=force_convention,
             coefficients=coefficients,
             regeneration=regeneration,
+            model=model,
         ),
         **problem_kwargs,
     )

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from gaitplan.exceptions import ParameterError, RobotModelError
-from gaitplan.model.params import FootParams, Limits, MotorParams
+from gaitplan.model.params import BusParams, FootParams, Limits, MotorParams
 from gaitplan.robot.biped import Robot
 from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, Constraint
 from gaitplan.scoring.options import ModelOptions
@@ -111,7 +111,7 @@ def problem_settings(problem: Problem) -> dict:
 
     Keys: format, gaitplan_version, git_commit, robot, foot, limits, options,
     n_samples, motors (one entry per joint of ``problem.joint_names``: joint and
-    the :class:`~gaitplan.model.params.MotorParams` fields), gravity,
+    the :class:`~gaitplan.model.params.MotorParams` fields), bus, gravity,
     step_width, clearance, dsp_ratio, constraints.
     """
     motors = problem.motors
@@ -130,6 +130,7 @@ def problem_settings(problem: Problem) -> dict:
             {"joint": j, **dataclasses.asdict(m)}
             for j, m in zip(problem.joint_names, motors, strict=True)
         ],
+        "bus": dataclasses.asdict(problem.bus),
         "gravity": problem.gravity,
         "step_width": problem.step_width,
         "clearance": problem.clearance,
@@ -213,6 +214,7 @@ def problem_from_settings(settings: dict) -> Problem:
             dsp_ratio=settings["dsp_ratio"],
             gravity=settings["gravity"],
             constraints=constraints,
+            bus=BusParams(**settings["bus"]) if "bus" in settings else None,
         )
     except (KeyError, TypeError) as exc:
         raise ParameterError("settings", str(exc), "a complete settings record") from None

@@ -24,6 +24,7 @@ import numpy as np
 from gaitplan.exceptions import ParameterError, ResultFileError
 from gaitplan.progress import ProgressBar
 from gaitplan.result_folder import ResultFolder, checkpoint
+from gaitplan.scoring.limits import LIMIT_NAMES
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import Bounds, FeasibilityMap, Optimum, default_bounds
 from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, run_jobs
@@ -37,6 +38,8 @@ TABLE_COLUMNS = (
     "msr",
     "feasible",
     "binding",
+    "step_rate",
+    "binding_limit",
 )
 
 #: Speed of the paper's Fig. 5 map [m/s].
@@ -70,12 +73,73 @@ def speed_label(speed: float) -> str:
 
 
 def table_rows(optima: Sequence[Optimum]) -> list[dict]:
-    """The table of the main job, one dict per speed with :data:`TABLE_COLUMNS`."""
+    """The table of the main job, one dict per speed with :data:`TABLE_COLUMNS`.
+
+    ``step_rate`` is V / S* [steps/s]; ``binding_limit`` the first joint or actuator
+    limit (docs/model.md, "Physical model") among the binding constraints, None when
+    none binds.
+    """
     rows = []
     for o in optima:
         d = o.summary()
+        d["step_rate"] = o.speed / o.step_length if o.feasible else None
+        d["binding_limit"] = next((b for b in o.binding if b in LIMIT_NAMES), None)
         rows.append({k: d[k] for k in TABLE_COLUMNS})
     return rows
+
+
+def top_speed(optima: Sequence[Optimum]) -> dict:
+    """The top feasible speed of a sweep and what stops the robot there.
+
+    Keys: ``top_speed`` [m/s] (None when no speed is feasible), ``binding_at_top``
+    (the constraints binding at its optimum), ``next_speed`` (the first swept speed
+    above it, infeasible; None when it is the fastest swept) and ``stopped_by``: the
+    constraints that, each on its own, rule out every grid point of the next speed
+    that the legs reach and all the other constraints allow (so that dropping it
+    alone would leave a gait), or, when no single one does, every constraint
+    violated on the grid there where the legs reach.
+    """
+    feasible = [o for o in optima if o.feasible]
+    if not feasible:
+        return {"top_speed": None, "binding_at_top": [], "next_speed": None, "stopped_by": []}
+    top = max(feasible, key=lambda o: o.speed)
+    above = [o for o in optima if o.speed > top.speed]
+    nxt = min(above, key=lambda o: o.speed) if above else None
+    stopped: list[str] = []
+    if nxt is not None and nxt.grid is not None:
+        ok = nxt.grid.ok
+        pruning = {c.name for c in nxt.grid.constraints if c.prunes}
+        # only where the legs reach: elsewhere there is no motion to judge
+        reach = np.logical_and.reduce([ok[n] for n in pruning]) if pruning else True
+        judged = [n for n in ok if n not in pruning]
+        for name in judged:
+            others = np.logical_and.reduce([reach, *(ok[n] for n in judged if n != name)])
+            if others.any() and not (others & ok[name]).any():
+                stopped.append(name)
+        if not stopped:
+            stopped = [n for n in judged if not (ok[n] | ~reach).all()]
+    return {
+        "top_speed": top.speed,
+        "binding_at_top": list(top.binding),
+        "next_speed": None if nxt is None else nxt.speed,
+        "stopped_by": stopped,
+    }
+
+
+def format_top_speed(summary: dict) -> str:
+    """One line: the top feasible speed, what binds there, and what stops a faster gait."""
+    if summary["top_speed"] is None:
+        return "no speed is feasible"
+    text = (
+        f"top feasible speed {speed_label(summary['top_speed'])} m/s "
+        f"(binding there: {', '.join(summary['binding_at_top']) or 'none'})"
+    )
+    if summary["next_speed"] is None:
+        return text + "; it is the fastest speed swept"
+    return (
+        text + f"; at {speed_label(summary['next_speed'])} m/s no gait: stopped by "
+        f"{', '.join(summary['stopped_by']) or 'nothing on the grid'}"
+    )
 
 
 def write_table(optima: Sequence[Optimum], folder: Path, stem: str = "optimal_gaits") -> list[Path]:
@@ -99,17 +163,21 @@ def write_table(optima: Sequence[Optimum], folder: Path, stem: str = "optimal_ga
 
 def format_table(optima: Sequence[Optimum]) -> str:
     """The table as fixed-width text for the terminal."""
-    head = f"{'V [m/s]':>8} {'S* [m]':>8} {'z_c* [m]':>9} {'T [s]':>7} {'MSR*':>8}  binding"
+    head = (
+        f"{'V [m/s]':>8} {'S* [m]':>8} {'z_c* [m]':>9} {'T [s]':>7} {'steps/s':>8} "
+        f"{'MSR*':>8}  binding"
+    )
     lines = [head, "-" * len(head)]
     for o in optima:
         if not o.feasible:
             lines.append(
-                f"{speed_label(o.speed):>8} {'-':>8} {'-':>9} {'-':>7} {'-':>8}  infeasible"
+                f"{speed_label(o.speed):>8} {'-':>8} {'-':>9} {'-':>7} {'-':>8} {'-':>8}  "
+                "infeasible"
             )
             continue
         lines.append(
             f"{speed_label(o.speed):>8} {o.step_length:8.3f} {o.com_height:9.3f} {o.period:7.3f} "
-            f"{o.msr:8.4f}  {', '.join(o.binding) or '(interior)'}"
+            f"{1.0 / o.period:8.3f} {o.msr:8.4f}  {', '.join(o.binding) or '(interior)'}"
         )
     return "\n".join(lines)
 
@@ -129,7 +197,8 @@ def run_speed_sweep(
     """Optimise at each speed and write the table, trajectories and plots.
 
     Writes, into ``out_dir`` (replacing its previous run as a whole):
-    ``optimal_gaits.csv`` / ``.json`` (the table), ``trajectories/V<speed>.npz``
+    ``optimal_gaits.csv`` / ``.json`` (the table), ``top_speed.json``
+    (:func:`top_speed`), ``trajectories/V<speed>.npz``
     (the optimal step of each feasible speed, named by :func:`speed_label`),
     ``feasibility_V0.40.npz`` (the Fig. 5 map's data), ``settings.json``,
     ``manifest.json`` and, with ``plots``, ``fig6_optimum_vs_speed.png`` and
@@ -209,6 +278,8 @@ def _write_outputs(
 ) -> None:
     stage = folder.staging
     staged_write(folder, "the table", lambda: write_table(optima, stage))
+    top = json.dumps(top_speed(optima), indent=2) + "\n"
+    staged_write(folder, "top_speed.json", lambda: (stage / "top_speed.json").write_text(top))
     (stage / "trajectories").mkdir()
     for o, label in zip(optima, labels, strict=True):
         if o.result is not None:

@@ -213,6 +213,7 @@ def optimize(
     bounds = bounds or default_bounds(problem)
     (s_lo, s_hi), (z_lo, z_hi) = bounds.step_length, bounds.com_height
     obj = _Objective(problem, speed)
+    reach = _Reach(obj, bounds)
     grid = feasibility_map(
         problem,
         speed,
@@ -221,7 +222,23 @@ def optimize(
     )
     obj.n += grid.msr.size
     cand = np.where(grid.feasible, grid.msr, np.inf)
-    if not np.isfinite(cand).any():
+    ss, zz = np.meshgrid(grid.step_length, grid.com_height)
+    starts_S, starts_z, starts_m = ss.ravel(), zz.ravel(), cand.ravel()
+    if problem.physical:
+        # Under the physical model the feasible region can be a thin band under the reach
+        # (straight legs carry the weight with the least current), which the grid's rows
+        # miss: candidates on rows closer and closer to the highest reachable z_c, each
+        # row from S_min to its S_max.
+        band_z = reach.z_top - (z_hi - z_lo) * np.geomspace(0.002, 0.1, 16)
+        band_z = band_z[band_z > z_lo]
+        frac = np.linspace(0.0, 1.0, 12)
+        bz = np.repeat(band_z, frac.size)
+        bS = s_lo + np.tile(frac, band_z.size) * (reach.s_max_at(bz) - s_lo)
+        sc = obj.score(np.maximum(bS, s_lo), bz)
+        starts_S = np.concatenate([starts_S, np.maximum(bS, s_lo)])
+        starts_z = np.concatenate([starts_z, bz])
+        starts_m = np.concatenate([starts_m, np.where(sc.feasible, sc.msr, np.inf)])
+    if not np.isfinite(starts_m).any():
         return Optimum(
             speed=float(speed),
             feasible=False,
@@ -233,14 +250,12 @@ def optimize(
             message="no feasible (S, z_c) on the grid within the bounds",
             n_evaluations=obj.n,
         )
-    order = np.argsort(cand, axis=None)[: max(1, int(starts))]
+    order = np.argsort(starts_m)[: max(1, int(starts))]
     best: tuple[float, float, float] | None = None
-    reach = _Reach(obj, bounds)
-    for flat in order:
-        iz, i_s = np.unravel_index(flat, cand.shape)
-        if not np.isfinite(cand[iz, i_s]):
+    for i in order:
+        if not np.isfinite(starts_m[i]):
             continue
-        x0 = (grid.step_length[i_s], grid.com_height[iz])
+        x0 = (float(starts_S[i]), float(starts_z[i]))
         x = _refine(obj, x0, bounds, reach)
         x = _polish(obj, x, bounds)
         if obj.problem.reach_margin(speed, np.array([x[0]]), np.array([x[1]]))[0] < 1e-3:

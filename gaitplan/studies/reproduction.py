@@ -23,6 +23,7 @@ from gaitplan.exceptions import ResultFileError
 from gaitplan.fileio import write_text_atomic
 from gaitplan.progress import ProgressBar
 from gaitplan.result_folder import ResultFolder
+from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.runner import make_executor, stop_executor
 from gaitplan.studies.jobs import StudyPlan, plan_reading, plan_sensitivity
@@ -105,7 +106,7 @@ def _run(
 ) -> dict:
     t0 = time.perf_counter()
     cfg = StudySettings.quick() if quick else StudySettings()
-    base = base or Problem()
+    base = base or Problem(options=ModelOptions(model="paper"))  # the paper's readings
     plan = StudyPlan(base, cfg)
     readings = {name: plan_reading(plan, name) for name in READINGS}
     sens_plans = plan_sensitivity(plan)
