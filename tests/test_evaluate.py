@@ -10,7 +10,6 @@ from gaitplan.exceptions import ParameterError, ResultFileError
 from gaitplan.model.params import FootParams
 from gaitplan.scoring.problem import EvalResult, ModelOptions, Problem
 
-
 #: The paper's model: most tests here check its numbers and its section 7.
 PAPER = ModelOptions(model="paper")
 

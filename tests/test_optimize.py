@@ -7,7 +7,6 @@ from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import Bounds, default_bounds, optimize
 
-
 #: The paper's model (these tests check the optimiser on its smooth objective).
 PAPER = ModelOptions(model="paper")
 
