@@ -236,3 +236,16 @@ def test_npz_holds_pinocchio_vectors(physical, tmp_path):
     data = model.createData()
     com = np.array([pin.centerOfMass(model, data, q) for q in back.q_full])
     np.testing.assert_allclose(com, r.com, atol=1e-9)
+
+
+def test_the_paper_toml_writes_out_the_built_in_profile():
+    """robots/paper.toml gives the paper's motor to its model and the built-in robot's
+    physical profile and bus to the physical model."""
+    from pathlib import Path
+
+    desc = load_description(Path(__file__).resolve().parent.parent / "robots" / "paper.toml")
+    phys = desc.problem()
+    assert all(m == PAPER_PHYSICAL_MOTOR for m in phys.motors)
+    assert phys.bus == PAPER_PHYSICAL_BUS
+    paper = desc.problem(options=ModelOptions(model="paper"))
+    assert all(m == MotorParams() for m in paper.motors)
