@@ -249,3 +249,25 @@ def test_the_paper_toml_writes_out_the_built_in_profile():
     assert phys.bus == PAPER_PHYSICAL_BUS
     paper = desc.problem(options=ModelOptions(model="paper"))
     assert all(m == MotorParams() for m in paper.motors)
+
+
+def test_playback_places_the_whole_body_com_on_the_walk():
+    """Under the physical model the viewer's frames put Talos's whole-body COM (legs, arms
+    at the reference posture) on the walk's COM to 1e-9 m; under the paper's model its trunk
+    COM frame."""
+    import pinocchio as pin
+
+    from gaitplan.model.params import FootParams, GaitParams
+    from gaitplan.viz.viewer import frames, gait_walk
+
+    robot = builtin_robots()["talos"].load()
+    walk = gait_walk(GaitParams(0.5, 0.25, 0.85, step_width=robot.stance_width), FootParams(),
+                     n_steps=2, n_samples=20)  # fmt: skip
+    data = robot.model.createData()
+    fr = frames(walk, robot, fps=10)
+    com = np.array([pin.centerOfMass(robot.model, data, q) for q in fr.q])
+    np.testing.assert_allclose(com, fr.com, atol=1e-9)
+    lumped = frames(walk, robot, fps=10, model="paper")
+    for q, c in zip(lumped.q, lumped.com, strict=True):
+        pin.framesForwardKinematics(robot.model, data, q)
+        np.testing.assert_allclose(data.oMf[robot.com_frame].translation, c, atol=1e-9)

@@ -35,6 +35,7 @@ def _port(text: str) -> int:
 def configure_play_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the options of ``gaitplan play`` to ``parser``."""
     from gaitplan.model.methods import METHODS
+    from gaitplan.scoring.options import MODELS
 
     parser.add_argument(
         "result", nargs="?", help="a saved result (.npz from evaluate --save or run_opt.py)"
@@ -59,6 +60,13 @@ def configure_play_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     add_sole_arguments(gait)
     gait.add_argument(
         "--method", choices=tuple(METHODS), default=None, help="COM/ZMP pattern (default proposed)"
+    )
+    parser.add_argument(
+        "--model",
+        choices=MODELS,
+        default=None,
+        help="physical (the walk's COM is the whole body's: the trunk placed so) or paper "
+        "(the trunk's COM, the paper's lumped model) (default: the result file's, else physical)",
     )
     parser.add_argument(
         "--steps", type=positive_int, default=6, help="steps in the walk (default 6)"
@@ -138,6 +146,15 @@ def _eta(args: argparse.Namespace) -> float:
     return FootParams().eta if args.eta is None else args.eta
 
 
+def _result_model(path: str | None) -> str:
+    """The model a result file was computed under ("physical" without a file)."""
+    if path is None:
+        return "physical"
+    from gaitplan.scoring.results import EvalResult
+
+    return EvalResult.load(path).options.model
+
+
 def run_play(args: argparse.Namespace, out=None, err=None) -> int:
     """The ``play`` command; returns the exit code.
 
@@ -166,13 +183,22 @@ def _play(args: argparse.Namespace, out) -> int:
         visual = RobotVisual.load(robot, package_dirs=description.mesh_dirs())
         foot = description.foot(robot, _eta(args))
     walk = _walk_from_args(args, visual, foot)
+    model = args.model or _result_model(args.result)
     loop = not args.no_loop
     if args.html is not None:
-        path, info = export_html(args.html, walk, visual, speed_factor=args.speed_factor, loop=loop)
+        path, info = export_html(
+            args.html, walk, visual, speed_factor=args.speed_factor, loop=loop, model=model
+        )
         print(f"wrote {path} ({info.n_frames} frames, {info.duration:.1f} s a loop)", file=out)
         return 0
     with show_walk(
-        walk, visual, host=args.host, port=args.port, speed_factor=args.speed_factor, loop=loop
+        walk,
+        visual,
+        host=args.host,
+        port=args.port,
+        speed_factor=args.speed_factor,
+        loop=loop,
+        model=model,
     ) as viewer:
         if viewer.server.skipped:
             used = ", ".join(map(str, viewer.server.skipped))

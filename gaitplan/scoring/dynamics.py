@@ -555,6 +555,55 @@ def _gmul(G: np.ndarray, x: np.ndarray) -> np.ndarray:
     return (G * x[None]).sum(axis=1)
 
 
+def _place_trunk(robot: Robot, bm: BodyModel, c_plan: np.ndarray, soles: dict, t_flat):
+    """Trunk origins (3, B), leg angles and chain poses that put the whole-body COM on
+    ``c_plan`` (3, B) with the soles at ``soles`` (3, B): Newton on p_t with A = dc/dp_t,
+    from the reference posture's COM (module docstring, step 1)."""
+    p_t = c_plan - bm.reference_com[:, None]  # exact for massless legs
+    A = None
+    for _ in range(_COM_MAX_ITER):
+        qs = {n: _leg_ik(robot, n, p_t, soles[n], t_flat) for n in _LEGS}
+        poses = {n: _chain_pose(bm.legs[n], qs[n]) for n in _LEGS}
+        res = c_plan - _com_world(bm, p_t, poses)
+        worst = np.abs(res).max()
+        if worst <= 0.01 * COM_TOLERANCE:
+            return p_t, qs, poses
+        if A is None or worst > 1e3 * COM_TOLERANCE:  # near the root, reuse the last A
+            A = _com_matrix(bm, poses)[0]
+        p_t = p_t + _solve3(A, res)
+    i = int(np.argmax(np.abs(res).max(axis=0)))
+    time = None if t_flat is None else float(t_flat[i])
+    raise UnreachablePoseError("whole body (COM placement)", time,
+                               residual=float(np.abs(res[:, i]).max()))  # fmt: skip
+
+
+def whole_body_configurations(
+    robot: Robot, com: np.ndarray, soles: dict[str, np.ndarray]
+) -> np.ndarray:
+    """Pinocchio configurations (..., nq) whose whole-body COM is ``com`` (..., 3) with the
+    soles at ``soles`` ({"left", "right"}: (..., 3)), trunk upright, soles flat, the
+    joints outside the legs at the reference posture (module docstring, step 1).
+
+    Raises:
+        UnreachablePoseError: a leg cannot reach its sole.
+    """
+    bm = body_model(robot)
+    com = np.asarray(com, dtype=float)
+    shape = com.shape[:-1]
+    bsz = int(np.prod(shape))
+
+    def vec(a):
+        return np.ascontiguousarray(np.broadcast_to(a, com.shape).reshape(bsz, 3).T)
+
+    p_t, qs, _ = _place_trunk(robot, bm, vec(com), {n: vec(soles[n]) for n in _LEGS}, None)
+    q = np.broadcast_to(bm.q_base, (bsz, robot.model.nq)).copy()
+    q[:, :3] = p_t.T - bm.R_world_root @ bm.trunk_in_root
+    q[:, 3:7] = pin.Quaternion(bm.R_world_root).coeffs()
+    for n in _LEGS:
+        q[:, list(bm.legs[n].q_cols)] = qs[n].T
+    return q.reshape(*shape, robot.model.nq)
+
+
 # -- the vectorised path --------------------------------------------------------------
 
 
@@ -608,24 +657,8 @@ def whole_body_dynamics(
     t_flat = None if t is None else np.broadcast_to(t, shape).reshape(bsz)
     m = bm.mass
     upper_com = bm.upper_com[:, None]
-    # 1. Trunk placement: Newton on p_t with A = dc/dp_t, from the reference posture's COM.
-    p_t = c_plan - bm.reference_com[:, None]  # exact for massless legs
-    A = None
-    for _ in range(_COM_MAX_ITER):
-        qs = {n: _leg_ik(robot, n, p_t, sole[n][0], t_flat) for n in _LEGS}
-        poses = {n: _chain_pose(bm.legs[n], qs[n]) for n in _LEGS}
-        res = c_plan - _com_world(bm, p_t, poses)
-        worst = np.abs(res).max()
-        if worst <= 0.01 * COM_TOLERANCE:
-            break
-        if A is None or worst > 1e3 * COM_TOLERANCE:  # near the root, reuse the last A
-            A = _com_matrix(bm, poses)[0]
-        p_t = p_t + _solve3(A, res)
-    else:
-        i = int(np.argmax(np.abs(res).max(axis=0)))
-        time = None if t_flat is None else float(t_flat[i])
-        raise UnreachablePoseError("whole body (COM placement)", time,
-                                   residual=float(np.abs(res[:, i]).max()))  # fmt: skip
+    # 1. Trunk placement.
+    p_t, qs, poses = _place_trunk(robot, bm, c_plan, {n: sole[n][0] for n in _LEGS}, t_flat)
     # 2.-3. Velocities and accelerations from the constraints (module docstring), with
     # J^-1 of each leg at the placed pose.
     zeros3 = np.zeros((3, bsz))

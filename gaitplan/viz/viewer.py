@@ -235,7 +235,11 @@ class Frames:
 
 
 def frames(
-    walk: Walk, robot: Robot | None = None, speed_factor: float = 1.0, fps: int = FPS
+    walk: Walk,
+    robot: Robot | None = None,
+    speed_factor: float = 1.0,
+    fps: int = FPS,
+    model: str = "physical",
 ) -> Frames:
     """Resample ``walk`` at dt = speed_factor / fps [s], with the robot's joint angles.
 
@@ -244,6 +248,10 @@ def frames(
     are the walk's own (``walk.leg_q``, e.g. a saved result's), interpolated
     likewise, or else come from :func:`gaitplan.robot.kinematics.leg_motion` at
     every frame.
+    Without the walk's own angles, under ``model="physical"`` the walk's COM is the
+    whole body's (the trunk placed by
+    :func:`gaitplan.scoring.dynamics.whole_body_configurations`, arms at the reference
+    posture); under ``"paper"`` it is the trunk COM (the paper's lumped model).
 
     Raises:
         ParameterError: speed_factor or fps not > 0.
@@ -268,7 +276,11 @@ def frames(
     com, left, right = interp(walk.com), interp(walk.left_foot), interp(walk.right_foot)
     zmp = interp(walk.zmp)
     q = None
-    if robot is not None:
+    if robot is not None and model == "physical" and walk.leg_q is None:
+        from gaitplan.scoring.dynamics import whole_body_configurations
+
+        q = whole_body_configurations(robot, com, {"left": left, "right": right})
+    elif robot is not None:
         from gaitplan.robot.kinematics import configuration, leg_motion
 
         if walk.leg_q is not None:
@@ -427,6 +439,7 @@ def draw_walk(
     fps: int = FPS,
     loop: bool = True,
     show_robot: bool = True,
+    model: str = "physical",
 ) -> SceneInfo:
     """Draw ``walk`` into the meshcat visualizer ``vis`` and record its animation.
 
@@ -439,6 +452,8 @@ def draw_walk(
         fps: Animation frames per wall-clock second.
         loop: Repeat the animation forever (else play it once).
         show_robot: False draws everything but the robot (the empty stage).
+        model: "physical" (the walk's COM is the whole body's) or "paper" (the trunk's),
+            see :func:`frames`.
     """
     import meshcat.animation as ma
     import meshcat.geometry as mg
@@ -446,7 +461,7 @@ def draw_walk(
 
     if show_robot and visual is None:
         visual = RobotVisual.load()
-    fr = frames(walk, visual.robot if show_robot else None, speed_factor, fps)
+    fr = frames(walk, visual.robot if show_robot else None, speed_factor, fps, model=model)
     root = vis[ROOT]
     root.delete()
 
@@ -500,24 +515,24 @@ def draw_walk(
 
     # The animation.
     anim = ma.Animation(default_framerate=fps)
-    model = visual.robot.model if show_robot else None
-    data = model.createData() if show_robot else None
+    pin_model = visual.robot.model if show_robot else None
+    data = pin_model.createData() if show_robot else None
     gdata = pin.GeometryData(visual.geometry) if show_robot else None
     for k in range(fr.t.shape[0]):
         with anim.at_frame(vis, k) as frame:
             frame[ROOT]["zmp_marker"].set_transform(_translation([*fr.zmp[k, :2], 0.006]))
             frame[ROOT]["com_marker"].set_transform(_translation(fr.com[k]))
             if show_robot and nodes:
-                pin.forwardKinematics(model, data, fr.q[k])
-                pin.updateGeometryPlacements(model, data, visual.geometry, gdata)
+                pin.forwardKinematics(pin_model, data, fr.q[k])
+                pin.updateGeometryPlacements(pin_model, data, visual.geometry, gdata)
                 for i, path in nodes:
                     frame[ROOT][path].set_transform(gdata.oMg[i].homogeneous)
     # Start from frame 0 before the animation plays (and for a viewer without WebGL animation).
     root["zmp_marker"].set_transform(_translation([*fr.zmp[0, :2], 0.006]))
     root["com_marker"].set_transform(_translation(fr.com[0]))
     if show_robot and nodes:
-        pin.forwardKinematics(model, data, fr.q[0])
-        pin.updateGeometryPlacements(model, data, visual.geometry, gdata)
+        pin.forwardKinematics(pin_model, data, fr.q[0])
+        pin.updateGeometryPlacements(pin_model, data, visual.geometry, gdata)
         for i, path in nodes:
             root[path].set_transform(gdata.oMg[i].homogeneous)
     _set_camera(vis, walk)
@@ -596,6 +611,7 @@ def show_walk(
     port: int | None = None,
     speed_factor: float = 1.0,
     loop: bool = True,
+    model: str = "physical",
 ) -> Viewer:
     """Serve ``walk`` in meshcat; open :attr:`Viewer.url` in a browser, then ``stop()`` it.
 
@@ -619,7 +635,7 @@ def show_walk(
     try:
         window = ZmqWindow(server)
         vis = meshcat.Visualizer(window=window)
-        info = draw_walk(vis, walk, visual, speed_factor, loop=loop)
+        info = draw_walk(vis, walk, visual, speed_factor, loop=loop, model=model)
     except BaseException:
         server.stop()
         raise
@@ -635,8 +651,12 @@ def export_html(
     loop: bool = True,
     show_robot: bool = True,
     title: str = "gaitplan walk",
+    model: str = "physical",
 ) -> tuple[Path, SceneInfo]:
     """Write a standalone HTML file of the animated walk (no server, no network), atomically.
+
+    ``model``: "physical" (the walk's COM is the whole body's) or "paper" (the trunk's),
+    see :func:`frames`.
 
     Raises:
         ResultFileError: ``path`` cannot be written (missing folder, no permission).
@@ -650,6 +670,8 @@ def export_html(
         write_text_atomic(path, "")
     window = RecordingWindow()
     vis = meshcat.Visualizer(window=window)
-    info = draw_walk(vis, walk, visual, speed_factor, loop=loop, show_robot=show_robot)
+    info = draw_walk(
+        vis, walk, visual, speed_factor, loop=loop, show_robot=show_robot, model=model
+    )
     html = standalone_html(window.commands, title, legend=LEGEND)
     return write_text_atomic(path, html), info
