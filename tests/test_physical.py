@@ -271,3 +271,14 @@ def test_playback_places_the_whole_body_com_on_the_walk():
     for q, c in zip(lumped.q, lumped.com, strict=True):
         pin.framesForwardKinematics(robot.model, data, q)
         np.testing.assert_allclose(data.oMf[robot.com_frame].translation, c, atol=1e-9)
+
+
+@pytest.mark.parametrize("gait", [(0.2, 0.073, 0.841), (0.4, 0.118, 0.839), (0.6, 0.16, 0.835)])
+def test_physical_time_grid_is_converged(paper_robot, gait):
+    """Halving the time step of the default grid changes the electrical cost of transport by
+    less than 0.1 % (Coulomb friction, the gear's direction switch and the bus clipping are
+    kinks inside a segment)."""
+    base = Problem(paper_robot).evaluate(*gait)
+    fine = Problem(paper_robot, options=ModelOptions(n_samples=128)).evaluate(*gait)
+    assert np.isfinite(base.msr)
+    assert abs(base.msr - fine.msr) / fine.msr < 1e-3
