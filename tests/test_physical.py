@@ -37,7 +37,7 @@ def test_the_paper_robot_walks_its_gait_within_every_limit(physical):
     """The reference gait is feasible under the physical model, with every limit of the paper
     robot's profile enforced and below its bound (so that the cases below bind one each)."""
     r = physical.evaluate(*GAIT)
-    assert r.feasible, r.violated
+    assert r.feasible, r.infeasible_because()
     enforced = {n for n, e in r.limits.items() if e["enforced"]}
     assert enforced == set(LIMIT_NAMES) - {"rms_current"}  # I_cont is not given
     for e in r.limits.values():
@@ -81,7 +81,7 @@ def test_each_limit_binds_where_it_is_made_small(physical, paper_robot, name, ma
     problem = make(physical, paper_robot)
     r = problem.evaluate(*GAIT)
     assert not r.feasible
-    assert name in r.violated
+    assert name in r.infeasible_because()
     c = r.constraints[name]
     assert c.worst > c.limit
     assert r.limits[name] == {"ok": False, "worst": c.worst, "limit": c.limit, "enforced": True}
