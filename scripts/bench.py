@@ -104,8 +104,8 @@ def fair_loop(problem: Problem, speed: float, step_length: float, com_height: fl
 
 
 def bench_candidates(batch: int, repeat: int) -> dict:
-    fast = Problem()
-    ref = Problem(fast.robot, options=ModelOptions(kinematics="reference"))
+    fast = Problem(options=ModelOptions(model="paper"))
+    ref = Problem(fast.robot, options=ModelOptions(kinematics="reference", model="paper"))
     rng = np.random.default_rng(0)
     S = rng.uniform(0.1, 0.5, batch)
     z = rng.uniform(0.55, 0.75, batch)
@@ -148,7 +148,7 @@ def bench_talos(batch: int, repeat: int) -> dict:
     with the per-sample reference path on the same time grid."""
     from gaitplan.robot.descriptions import builtin_robots
 
-    fast = builtin_robots()["talos"].problem()
+    fast = builtin_robots()["talos"].problem(options=ModelOptions(model="paper"))
     ref = fast.with_options(kinematics="reference")
     _, hi = fast.com_height_range()
     rng = np.random.default_rng(0)
@@ -163,8 +163,8 @@ def bench_talos(batch: int, repeat: int) -> dict:
 
 _FIRST_CALL = (
     "from gaitplan.scoring import fused\n"
-    "from gaitplan.scoring.problem import Problem\n"
-    "Problem().score(0.4, [0.3], [0.7])\n"
+    "from gaitplan.scoring.problem import ModelOptions, Problem\n"
+    "Problem(options=ModelOptions(model='paper')).score(0.4, [0.3], [0.7])\n"
     "print(fused.compile_seconds())\n"
 )
 
@@ -192,7 +192,7 @@ def bench_fused(batch: int, repeat: int) -> dict:
     from gaitplan import kernels
     from gaitplan.scoring.fused import fused_inputs, numpy_pipeline
 
-    problem = Problem()
+    problem = Problem(options=ModelOptions(model="paper"))  # the fused scorer's model
     if not kernels.available() or fused_inputs(problem) is None:
         return {"fused": False}
     rng = np.random.default_rng(0)
@@ -213,6 +213,31 @@ def bench_fused(batch: int, repeat: int) -> dict:
         "numpy_candidate_ms": numpy_batched,
         "numpy_single_candidate_ms": numpy_single,
         "fused_vs_numpy_max_rel_msr_diff": float(np.nanmax(np.abs(fast - slow) / slow)),
+    }
+
+
+def bench_physical(batch: int, repeat: int) -> dict:
+    """Per-candidate time under the physical model (whole-body dynamics, drives, limits),
+    batched: the paper's robot (massless legs) and Talos (legs with mass), and Talos's MSR
+    against the per-sample Pinocchio reference of the dynamics."""
+    from gaitplan.robot.descriptions import builtin_robots
+
+    paper = Problem()
+    rng = np.random.default_rng(0)
+    S = rng.uniform(0.05, 0.2, batch)
+    z = rng.uniform(0.8, 0.84, batch)
+    talos = builtin_robots()["talos"].problem()
+    ref = talos.with_options(kinematics="reference")
+    _, hi = talos.com_height_range()
+    St = rng.uniform(0.1, 0.4, batch)
+    zt = rng.uniform(hi - 0.2, hi - 0.05, batch)
+    a, b = talos.score(0.5, St[:2], zt[:2]).msr, ref.score(0.5, St[:2], zt[:2]).msr
+    return {
+        "physical_candidate_ms": _median_ms(lambda: paper.score(0.4, S, z), repeat, per=batch),
+        "physical_talos_candidate_ms": _median_ms(
+            lambda: talos.score(0.5, St, zt), max(3, repeat // 3), per=batch
+        ),
+        "physical_talos_vs_reference_max_rel_msr_diff": float(np.max(np.abs(a - b) / b)),
     }
 
 
@@ -305,6 +330,7 @@ def main(argv=None) -> int:
     out = bench_candidates(args.batch, args.repeat)
     out.update(bench_talos(args.batch, args.repeat))
     out.update(bench_fused(args.batch, args.repeat))
+    out.update(bench_physical(args.batch, args.repeat))
     if not args.no_main_job:
         out["main_job_s"] = bench_main_job()
     if not args.no_sweep:
@@ -339,6 +365,11 @@ def main(argv=None) -> int:
                 f"{out['cache_load_s']:.2f} s); numpy pipeline {out['numpy_candidate_ms']:.3f} ms "
                 f"batched, {out['numpy_single_candidate_ms']:.3f} ms alone"
             )
+        print(
+            f"physical model, batched: {out['physical_candidate_ms']:.3f} ms per candidate "
+            f"(paper robot), {out['physical_talos_candidate_ms']:.3f} ms (Talos; MSR agrees with "
+            f"the per-sample dynamics to {out['physical_talos_vs_reference_max_rel_msr_diff']:.1e})"
+        )
         if "main_job_s" in out:
             print(f"main job (scripts/run_opt.py, defaults): {out['main_job_s']:.2f} s wall")
         if "sweep_rows" in out:

@@ -76,6 +76,17 @@ def test_coulomb_friction_costs_torque_times_motor_angle():
     assert e == pytest.approx(motor.tau_c * angle, rel=1e-9)
 
 
+def test_a_joint_at_rest_does_not_flip_with_round_off():
+    """A joint whose speed is round-off (+-1e-17 rad/s) holds its load: the same current for
+    either sign, the motor driving, no Coulomb friction."""
+    motor = MotorParams(eta_g=0.7, tau_c=2.5e-3)
+    drive = dm.DriveParams.from_motors(motor, 1)
+    tau = np.array([[10.0], [10.0]])
+    qd = np.array([[1e-17], [-1e-17]])
+    i = dm.drive_state(tau, qd, np.zeros_like(qd), drive).current
+    np.testing.assert_allclose(i, 10.0 / (motor.n * 0.7 * motor.K_t), rtol=1e-12)
+
+
 def test_bus_regeneration_efficiency():
     """The supply delivers max(P_bus, 0) + eps min(P_bus, 0): one joint's braking first feeds
     the others; only the bus's net negative power is returned, scaled by eps."""

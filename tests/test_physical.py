@@ -282,3 +282,14 @@ def test_physical_time_grid_is_converged(paper_robot, gait):
     fine = Problem(paper_robot, options=ModelOptions(n_samples=128)).evaluate(*gait)
     assert np.isfinite(base.msr)
     assert abs(base.msr - fine.msr) / fine.msr < 1e-3
+
+
+def test_talos_energy_agrees_with_the_per_sample_dynamics():
+    """Talos under the physical model: the vectorised dynamics and the per-sample Pinocchio
+    reference give the same electrical cost of transport (to 1e-8) and the same verdicts."""
+    talos = builtin_robots()["talos"].problem()
+    ref = talos.with_options(kinematics="reference")
+    a, b = talos.score(0.5, [0.25], [0.85]), ref.score(0.5, [0.25], [0.85])
+    assert np.isfinite(a.msr).all()
+    np.testing.assert_allclose(a.msr, b.msr, rtol=1e-8)
+    assert {n: bool(v[0]) for n, v in a.ok.items()} == {n: bool(v[0]) for n, v in b.ok.items()}

@@ -7,6 +7,8 @@ omega_m = n qd:
     tau_m = tau / (n eta_g)        where tau qd >= 0 (the motor drives the load)
     tau_m = tau eta_g / n          where tau qd < 0  (the load drives the motor)
     tau_m += J_m n qdd + tau_c sign(qd) + F_v omega_m
+
+(a joint with |qd| <= 1e-9 rad/s is at rest: it drives, sign(qd) = 0).
     i = tau_m / K_t,   u = R_a i + K_b omega_m,   P = u i
 
 All joints share one DC bus. Its power is the instantaneous sum of the joints'
@@ -34,6 +36,8 @@ from gaitplan.model.params import BusParams, MotorParams
 from gaitplan.scoring.energy import integrate
 
 _FIELDS = ("R_a", "K_t", "K_b", "n", "F_v", "eta_g", "J_m", "tau_c")
+#: Joint speed below which a joint counts as at rest [rad/s] (sign of qd undefined).
+QD_TOLERANCE = 1e-9
 _LIMITS = ("U_supply", "omega_max", "I_peak", "I_cont")
 
 
@@ -104,9 +108,13 @@ def drive_state(tau: np.ndarray, qd: np.ndarray, qdd: np.ndarray, drive: DrivePa
     tau, qd, qdd = (np.asarray(a, dtype=float) for a in (tau, qd, qdd))
     n = drive.n
     omega_m = n * qd
-    driving = tau * qd >= 0.0
+    # A joint that does not move in theory (hip yaw, say) has |qd| of round-off: it holds
+    # its load (driving, no Coulomb friction) instead of flipping with the round-off's sign.
+    moving = np.abs(qd) > QD_TOLERANCE
+    driving = (tau * qd >= 0.0) | ~moving
     tau_m = np.where(driving, tau / (n * drive.eta_g), tau * (drive.eta_g / n))
-    tau_m = tau_m + drive.J_m * n * qdd + drive.tau_c * np.sign(qd) + drive.F_v * omega_m
+    coulomb = drive.tau_c * np.where(moving, np.sign(qd), 0.0)
+    tau_m = tau_m + drive.J_m * n * qdd + coulomb + drive.F_v * omega_m
     current = tau_m / drive.K_t
     voltage = drive.R_a * current + drive.K_b * omega_m
     return DriveState(
