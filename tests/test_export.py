@@ -93,7 +93,9 @@ def test_the_csv_has_the_step_csvs_columns_and_the_npz_values(exported):
     out, a = exported
     with open(out / "walk.csv", newline="") as f:
         header = next(csv.reader(f))
-    assert header == Problem().evaluate(0.4, 0.3, 0.65).csv_columns()
+    step = Problem().evaluate(0.4, 0.3, 0.65).csv_columns()
+    # the step CSV's columns up to the physical model's (the export is the lumped model's)
+    assert header == step[: step.index("base_x")]
     table = np.loadtxt(out / "walk.csv", delimiter=",", skiprows=1)
     np.testing.assert_array_equal(table[:, 0], a["t"])
     np.testing.assert_array_equal(table[:, header.index("q_left_knee")], a["q"][:, 3])

@@ -76,7 +76,10 @@ def test_every_constraint_line_names_its_quantity_and_unit(capsys):
     code, out, _ = _run(capsys, ["evaluate", *GAIT])
     assert code == 0
     lines = {ln.split()[0]: ln for ln in out.splitlines() if ln.startswith("  ")}
-    assert set(lines) == {"geometry", "zmp", "friction", "yaw"}
+    from gaitplan.scoring.problem import Problem
+
+    assert set(lines) == set(Problem().constraint_names)  # the physical model's, by default
+    assert all("worst" not in ln for ln in lines.values())  # each names its quantity
     assert "ZMP distance outside its region" in lines["zmp"] and "(limit 0 m)" in lines["zmp"]
     assert lines["yaw"].count(" N m") == 2
     # GC: the distance of |hip - ankle| outside the legs' reach band (docs/model.md section 8)

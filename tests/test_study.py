@@ -312,7 +312,7 @@ def test_plan_runs_equal_work_once_and_builds_each_problem_from_its_key(paper_ro
     sensitivity row of the base F_v and regeneration shares every job of the default reading
     (its map included), so it adds none; each problem is the base with its key's changes."""
     cfg = StudySettings.quick()
-    base = Problem(robot=paper_robot)
+    base = Problem(robot=paper_robot, options=ModelOptions(model="paper"))  # the paper's readings
     alone = StudyPlan(base, cfg)
     plan_reading(alone, "default")
     n_default = len(alone.jobs)

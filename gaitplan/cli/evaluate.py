@@ -79,9 +79,7 @@ def _format_result(r) -> str:
     if r.options.model == "physical":
         lines[2] = lines[2].replace("MSR J", "electrical cost of transport of the leg drives J")
         if np.isfinite(r.zmp_deviation):
-            lines.append(
-                f"  multibody ZMP within {r.zmp_deviation * 1000:.3g} mm of the planned ZMP"
-            )
+            lines.append(f"multibody ZMP within {r.zmp_deviation * 1000:.3g} mm of the planned ZMP")
     lines += _joint_table(r)
     return "\n".join(lines)
 
@@ -101,18 +99,20 @@ def _joint_table(r) -> list[str]:
     """Per joint: each peak with its limit and margin (in %), '-' where no limit is given."""
     if not r.joints:
         return []
-    head = "  joint               " + "".join(f"{h + ' [' + u + ']':>22s}" for _, h, u in _COLUMNS)
+    head = "joint                 " + "".join(f"{h + ' [' + u + ']':>22s}" for _, h, u in _COLUMNS)
     lines = ["per joint: peak (limit, margin)", head]
     for joint, row in r.joints.items():
         cells = []
         for key, _, _ in _COLUMNS:
             e = row[key]
-            if e["limit"] is None:
+            if e["value"] is None:
+                cells.append("-".rjust(22))
+            elif e["limit"] is None:
                 cells.append(f"{e['value']:10.4g} (-)".rjust(22))
             else:
                 cells.append(f"{e['value']:.4g} ({e['limit']:.4g}, {100 * e['margin']:.0f}%)"
                              .rjust(22))  # fmt: skip
-        lines.append(f"  {joint:20s}" + "".join(cells))
+        lines.append(f"{joint:22s}" + "".join(cells))
     given = [k for k, _, _ in _COLUMNS[2:] if any(row[k]["limit"] is not None
                                                   for row in r.joints.values())]  # fmt: skip
     lines.append(

@@ -64,11 +64,13 @@ def joint_limits(robot: Robot, joint_names: tuple[str, ...]) -> JointLimits:
 
 
 def _entry(value: float, limit: float) -> dict:
-    finite = bool(np.isfinite(limit))
+    """{value, limit, margin}, JSON-ready: None for no limit or a value that is not finite."""
+    has_limit = bool(np.isfinite(limit))
+    known = bool(np.isfinite(value))
     return {
-        "value": float(value),
-        "limit": float(limit) if finite else None,
-        "margin": float(1.0 - value / limit) if finite else None,
+        "value": float(value) if known else None,
+        "limit": float(limit) if has_limit else None,
+        "margin": float(1.0 - value / limit) if has_limit and known else None,
     }
 
 

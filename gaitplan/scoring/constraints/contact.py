@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 class MultibodyZMP(ZMPStability):
     """SC on the multibody ZMP [m] <= 0."""
 
+    quantity: str = "multibody ZMP distance outside its region (< 0: inside)"
     needs: str = "motion"
 
     def evaluate(self, step: MotionStep) -> ConstraintResult:
@@ -50,6 +51,7 @@ def _wrenches(step: MotionStep) -> np.ndarray:
 class ContactFriction(Friction):
     """FFL per foot: |f_xy| / f_z <= mu [-] where the foot carries load."""
 
+    quantity: str = "max |f_xy| / f_z of a sole"
     needs: str = "motion"
 
     def evaluate(self, step: MotionStep) -> ConstraintResult:
@@ -67,6 +69,7 @@ class ContactFriction(Friction):
 class ContactYaw(YawMoment):
     """YML per foot: |m_z| about the sole centre <= Y_max [N m]."""
 
+    quantity: str = "max |yaw moment| about a sole centre"
     needs: str = "motion"
 
     def evaluate(self, step: MotionStep) -> ConstraintResult:

@@ -40,6 +40,7 @@ class JointPositionLimit(Constraint):
 
     name: str = "joint_position"
     symbol: str = "QLIM"
+    quantity: str = "joint angle beyond its URDF range (< 0: inside)"
     unit: str = "rad"
     limit: float | None = 0.0
     needs: str = "motion"
@@ -59,6 +60,7 @@ class JointVelocityLimit(Constraint):
 
     name: str = "joint_velocity"
     symbol: str = "QDLIM"
+    quantity: str = "max |qd| / URDF velocity limit"
     unit: str = "-"
     limit: float | None = 1.0
     needs: str = "motion"
@@ -74,6 +76,7 @@ class JointEffortLimit(Constraint):
 
     name: str = "joint_effort"
     symbol: str = "TLIM"
+    quantity: str = "max |tau| / URDF effort limit"
     unit: str = "-"
     limit: float | None = 1.0
     needs: str = "motion"

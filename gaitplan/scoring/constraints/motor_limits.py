@@ -30,6 +30,7 @@ class MotorSpeedLimit(Constraint):
 
     name: str = "motor_speed"
     symbol: str = "WLIM"
+    quantity: str = "max |n qd| / omega_max"
     unit: str = "-"
     limit: float | None = 1.0
     needs: str = "motion"
@@ -45,6 +46,7 @@ class VoltageLimit(Constraint):
 
     name: str = "voltage"
     symbol: str = "ULIM"
+    quantity: str = "max |u| / U_supply"
     unit: str = "-"
     limit: float | None = 1.0
     needs: str = "motion"
@@ -60,6 +62,7 @@ class CurrentLimit(Constraint):
 
     name: str = "current"
     symbol: str = "ILIM"
+    quantity: str = "max |i| / I_peak"
     unit: str = "-"
     limit: float | None = 1.0
     needs: str = "motion"
@@ -75,6 +78,7 @@ class RMSCurrentLimit(Constraint):
 
     name: str = "rms_current"
     symbol: str = "IRMS"
+    quantity: str = "RMS current / I_cont"
     unit: str = "-"
     limit: float | None = 1.0
     needs: str = "motion"
