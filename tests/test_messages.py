@@ -109,7 +109,8 @@ def test_a_non_finite_msr_is_infeasible_with_the_reason(capsys):
     assert obj["msr"] is None and obj["feasible"] is False
     assert "msr not finite" in obj["infeasible_because"]
     with np.errstate(all="ignore"):
-        scores = Problem().score(0.4, [1e-300, 0.3], [0.65, 0.65])
+        # beside it a gait the paper robot walks under the physical model's limits
+        scores = Problem().score(0.4, [1e-300, 0.11], [0.65, 0.838])
     assert not scores.feasible[0] and scores.feasible[1]
     assert np.isfinite(scores.msr[1])
 
