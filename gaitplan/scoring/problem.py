@@ -58,6 +58,7 @@ from gaitplan.scoring.constraints import (
 )
 from gaitplan.scoring.dynamics import (
     WholeBodyMotion,
+    body_model,
     reference_dynamics,
     scatter,
     whole_body_dynamics,
@@ -166,6 +167,14 @@ class Problem:
         self._settings: dict | None = None
 
     @property
+    def _trunk_com(self) -> np.ndarray:
+        """Where the planned COM sits in the trunk frame, standing [m]: the trunk-COM frame
+        (the paper's model), the whole-body COM of the reference posture (the physical one)."""
+        if self.physical:
+            return body_model(self.robot).reference_com
+        return self.robot.com_offset
+
+    @property
     def physical(self) -> bool:
         """Whether the problem uses the physical model (``options.model``)."""
         return self.options.model == "physical"
@@ -254,7 +263,7 @@ class Problem:
         lo, hi = -math.inf, math.inf
         for leg, side in ((self.robot.legs["left"], 1.0), (self.robot.legs["right"], -1.0)):
             sole = np.array([0.0, side * self.step_width / 2, 0.0])
-            d0 = (sole + leg.ankle) - (-self.robot.com_offset + leg.hip)  # at z_c = 0
+            d0 = (sole + leg.ankle) - (-self._trunk_com + leg.hip)  # at z_c = 0
             lateral2 = d0[0] ** 2 + d0[1] ** 2
             top = d0[2] + math.sqrt(longest**2 - lateral2) if lateral2 < longest**2 else -math.inf
             bottom = d0[2] + math.sqrt(max(shortest**2 - lateral2, 0.0))
@@ -697,14 +706,14 @@ def default_motor(robot: Robot, options: ModelOptions) -> MotorParams:
     """The motor of every joint when the problem is given none.
 
     The paper's model: the paper's motor (:class:`~gaitplan.model.params.MotorParams`
-    defaults). The physical model: for the paper's robot its assumed physical
-    profile (:data:`~gaitplan.model.params.PAPER_PHYSICAL_MOTOR`, with its limits);
+    defaults). The physical model: for the paper's robot (and the variants ``gaitplan urdf``
+    makes of it) its assumed physical profile (:data:`~gaitplan.model.params.PAPER_PHYSICAL_MOTOR`, with its limits);
     for any other robot the same drive for the energy, without electrical limits
     (:data:`~gaitplan.model.params.PAPER_DRIVE_ENERGY_ONLY`).
     """
     if options.model == "paper":
         return MotorParams()
-    if robot.model.name == _PAPER_ROBOT_NAME:
+    if robot.model.name.startswith(_PAPER_ROBOT_NAME):  # the paper's biped and its variants
         return PAPER_PHYSICAL_MOTOR
     return PAPER_DRIVE_ENERGY_ONLY
 

@@ -29,6 +29,7 @@ from gaitplan.scoring.constraints.motor_limits import (
     RMSCurrentLimit,
     VoltageLimit,
 )
+from gaitplan.scoring.constraints.reach import WholeBodyGeometry
 from gaitplan.scoring.constraints.yaw import YawMoment
 from gaitplan.scoring.constraints.zmp import ZMPStability
 
@@ -69,6 +70,7 @@ __all__ = [
     "MultibodyZMP",
     "RMSCurrentLimit",
     "VoltageLimit",
+    "WholeBodyGeometry",
     "YawMoment",
     "ZMPStability",
     "physical_constraints",
@@ -79,7 +81,8 @@ __all__ = [
 def physical_constraints(problem) -> tuple[Constraint, ...]:
     """The constraints of the physical model for ``problem`` (docs/model.md, "Physical model").
 
-    GC, then SC, FFL and YML on the multibody wrenches when the legs have mass
+    GC, SC, FFL and YML: when the legs have mass GC with the trunk placed by the
+    whole-body COM (:mod:`.reach`) and the other three on the multibody wrenches
     (the paper's lumped ones otherwise: there they are the same), then each limit
     of :mod:`.joint_limits` and :mod:`.motor_limits` that some joint has (the
     URDF's, and the motors' where they give them).
@@ -89,7 +92,12 @@ def physical_constraints(problem) -> tuple[Constraint, ...]:
     from gaitplan.scoring.dynamics import body_model
 
     if body_model(problem.robot).leg_mass > 0.0:
-        out: list[Constraint] = [Geometry(), MultibodyZMP(), ContactFriction(), ContactYaw()]
+        out: list[Constraint] = [
+            WholeBodyGeometry(),
+            MultibodyZMP(),
+            ContactFriction(),
+            ContactYaw(),
+        ]
     else:
         out = list(DEFAULT_CONSTRAINTS)
     lim, drive = problem.joint_limits, problem.drive
