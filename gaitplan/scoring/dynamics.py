@@ -467,7 +467,15 @@ class _ChainPose:
     w: np.ndarray  # (6, 3, B) joint axes
     c: np.ndarray  # (6, 3, B) link COMs [m]
     sole: np.ndarray  # (3, B) sole centre [m]
-    J: np.ndarray  # (6, 6, B) sole Jacobian: column j = [w_j x (s - p_j); w_j]
+
+    @functools.cached_property
+    def J(self) -> np.ndarray:
+        """(6, 6, B) sole Jacobian: column j = [w_j x (s - p_j); w_j]."""
+        J = np.empty((6, 6, self.sole.shape[1]))
+        for j in range(6):
+            J[:3, j] = _cross(self.w[j], self.sole - self.p[j])
+            J[3:, j] = self.w[j]
+        return J
 
 
 def _rotate(R: np.ndarray, axis: np.ndarray, s: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -507,11 +515,7 @@ def _chain_pose(leg: _LegBodies, q: np.ndarray) -> _ChainPose:
         w[i] = _matvec(R, leg.axes[i])
         c[i] = p[i] + _matvec(R, leg.com[i])
     sole = p[5] + _matvec(R, leg.sole_pos)
-    J = np.empty((6, 6, b))
-    for j in range(6):
-        J[:3, j] = _cross(w[j], sole - p[j])
-        J[3:, j] = w[j]
-    return _ChainPose(R=Rs, p=p, w=w, c=c, sole=sole, J=J)
+    return _ChainPose(R=Rs, p=p, w=w, c=c, sole=sole)
 
 
 def _chain_rates(pose: _ChainPose, qd: np.ndarray, qdd: np.ndarray, a_t: np.ndarray):

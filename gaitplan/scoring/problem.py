@@ -707,8 +707,9 @@ def default_motor(robot: Robot, options: ModelOptions) -> MotorParams:
 
     The paper's model: the paper's motor (:class:`~gaitplan.model.params.MotorParams`
     defaults). The physical model: for the paper's robot (and the variants ``gaitplan urdf``
-    makes of it) its assumed physical profile (:data:`~gaitplan.model.params.PAPER_PHYSICAL_MOTOR`, with its limits);
-    for any other robot the same drive for the energy, without electrical limits
+    makes of it) its assumed physical profile
+    (:data:`~gaitplan.model.params.PAPER_PHYSICAL_MOTOR`, with its limits); for any other
+    robot the same drive for the energy, without electrical limits
     (:data:`~gaitplan.model.params.PAPER_DRIVE_ENERGY_ONLY`).
     """
     if options.model == "paper":
