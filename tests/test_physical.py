@@ -293,3 +293,17 @@ def test_talos_energy_agrees_with_the_per_sample_dynamics():
     assert np.isfinite(a.msr).all()
     np.testing.assert_allclose(a.msr, b.msr, rtol=1e-8)
     assert {n: bool(v[0]) for n, v in a.ok.items()} == {n: bool(v[0]) for n, v in b.ok.items()}
+
+
+def test_a_physical_result_reruns_from_its_settings(physical, tmp_path):
+    """A physical result's file records the model, the drives, the bus and the limit
+    constraints: the problem rebuilt from it gives the same electrical cost of transport."""
+    from gaitplan.scoring.provenance import problem_from_settings
+    from gaitplan.scoring.results import EvalResult
+
+    r = physical.evaluate(*GAIT)
+    back = EvalResult.load(r.save(tmp_path / "s.npz"))
+    again = problem_from_settings(back.settings)
+    assert again.options.model == "physical" and again.bus == physical.bus
+    assert again.constraint_names == physical.constraint_names
+    assert again.evaluate(*GAIT).msr == pytest.approx(r.msr, rel=1e-12)
