@@ -670,8 +670,6 @@ def export_html(
         write_text_atomic(path, "")
     window = RecordingWindow()
     vis = meshcat.Visualizer(window=window)
-    info = draw_walk(
-        vis, walk, visual, speed_factor, loop=loop, show_robot=show_robot, model=model
-    )
+    info = draw_walk(vis, walk, visual, speed_factor, loop=loop, show_robot=show_robot, model=model)
     html = standalone_html(window.commands, title, legend=LEGEND)
     return write_text_atomic(path, html), info
