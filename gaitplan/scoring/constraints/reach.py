@@ -11,9 +11,12 @@ GC, through the kinematics (as any IK failure does).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import numpy as np
+
+from gaitplan.robot.kinematics import leg_extension
 from gaitplan.scoring.constraints.base import ConstraintResult
 from gaitplan.scoring.constraints.geometry import Geometry
 
@@ -23,11 +26,19 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class WholeBodyGeometry(Geometry):
-    """GC with the trunk placed by the whole-body COM of the reference posture [m]."""
+    """GC with the trunk placed by the whole-body COM of the reference posture [m], judged
+    at the samples."""
 
     def evaluate(self, step: PatternStep) -> ConstraintResult:
         from gaitplan.scoring.dynamics import body_model
 
         robot = step.problem.robot
-        shift = robot.com_offset - body_model(robot).reference_com  # trunk-COM frame - COM
-        return super().evaluate(replace(step, com=step.com + shift))
+        com = step.com + (robot.com_offset - body_model(robot).reference_com)
+        ext = np.stack(
+            [
+                leg_extension(robot, robot.legs["left"], com, step.left),
+                leg_extension(robot, robot.legs["right"], com, step.right),
+            ]
+        )
+        lo, hi = step.problem.leg_reach()
+        return self.judge(step, np.maximum(ext.max(axis=0) - hi, lo - ext.min(axis=0)))
