@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from gaitplan.scoring.problem import Problem
+from gaitplan.scoring.problem import ModelOptions, Problem
 
 BENCH = Path(__file__).resolve().parents[1] / "scripts" / "bench.py"
 
@@ -26,7 +26,7 @@ def test_fair_loop_gives_the_fast_paths_msr(bench, paper_robot, lossy):
     """The loop (per sample one computeJointJacobians, a 6x6 solve per leg for qdot and
     tau = J^T [w F; 0]) gives the MSR of the vectorised closed form to 1e-9, with regeneration
     and F_v = 0 (heat only) and with F_v > 0 and no regeneration, where qdot matters."""
-    problem = Problem(robot=paper_robot)
+    problem = Problem(robot=paper_robot, options=ModelOptions(model="paper"))  # the loop's
     if lossy:
         problem = problem.replace(motors=replace(problem.motors, F_v=1e-4)).with_options(
             regeneration=False
