@@ -335,7 +335,10 @@ def test_parquet_holds_the_csv_table(reference):
         assert got["feasible"] is (want["feasible"] == "True")
         assert got["binding"] == want["binding"]
         for column in ("motors.n", "speed", "eta", "step_length", "com_height", "msr"):
-            assert got[column] == float(want[column])
+            if want[column] == "":  # an infeasible row (the physical model's limits)
+                assert got[column] is None or got[column] != got[column]
+            else:
+                assert got[column] == float(want[column])
 
 
 def test_summary_cost_top_speed_and_pareto_front(tmp_path):
