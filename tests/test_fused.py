@@ -24,6 +24,11 @@ pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not in
 SPEEDS = (0.1, 0.4, 1.0, 2.0)
 
 
+def _paper() -> Problem:
+    """The paper robot under the paper's model, the one the kernel covers."""
+    return Problem().with_options(model="paper")
+
+
 def _box_sample(problem: Problem, k: int, seed: int):
     bounds = default_bounds(problem)
     rng = np.random.default_rng(seed)
@@ -46,7 +51,7 @@ def _assert_same_scores(a, b, rtol=1e-9, atol=1e-9):
 def talos():
     from gaitplan.robot.descriptions import robot_description
 
-    return robot_description("talos").problem()
+    return robot_description("talos").problem().with_options(model="paper")
 
 
 @pytest.mark.parametrize(
@@ -63,7 +68,7 @@ def test_fused_scores_equal_the_numpy_pipeline_over_the_search_box(robot, change
     """MSR, energy, every constraint's worst value, margin and verdict, and feasibility of
     the kernel equal the numpy pipeline's to 1e-9 for random candidates over the search box
     at speeds 0.1 .. 2 m/s (the paper robot with each model option, and Talos)."""
-    problem = (talos if robot == "talos" else Problem()).with_options(**changes)
+    problem = (talos if robot == "talos" else _paper()).with_options(**changes)
     assert fused_inputs(problem) is not None
     for j, speed in enumerate(SPEEDS):
         S, z = _box_sample(problem, 60, seed=j)
@@ -80,7 +85,7 @@ def test_fused_scores_equal_the_numpy_pipeline_over_the_search_box(robot, change
 def test_fused_scores_equal_the_per_sample_pinocchio_reference():
     """The kernel's MSR equals the per-sample Pinocchio path's (numerical IK, Jacobians,
     tau = J^T F) to 1e-9 relative, on feasible and infeasible reachable candidates."""
-    problem = Problem()
+    problem = _paper()
     reference = problem.with_options(kinematics="reference")
     S = np.array([0.1, 0.3, 0.5, 0.25])
     z = np.array([0.6, 0.65, 0.7, 0.8])
@@ -95,7 +100,7 @@ def test_fused_scores_equal_the_per_sample_pinocchio_reference():
 
 def test_a_candidate_scores_the_same_alone_and_in_a_batch():
     """Each candidate's scores do not depend on the batch it is scored in."""
-    problem = Problem()
+    problem = _paper()
     S, z = _box_sample(problem, 12, seed=7)
     batch = problem.score(0.6, S, z)
     for k in range(len(S)):
@@ -110,7 +115,7 @@ def test_problems_the_kernel_does_not_cover_use_the_numpy_pipeline():
     go through the kernel (they still score)."""
     from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS
 
-    base = Problem()
+    base = _paper()
     for problem in (
         base.with_options(method="natural1"),
         base.with_options(kinematics="reference"),
@@ -123,7 +128,7 @@ def test_problems_the_kernel_does_not_cover_use_the_numpy_pipeline():
 def test_without_numba_the_numpy_pipeline_runs_and_says_so_once(monkeypatch):
     """Where numba cannot be imported, scoring falls back to the numpy pipeline with one
     FastPathWarning per process, and the scores are the same."""
-    problem = Problem()
+    problem = _paper()
     S, z = np.array([0.2, 0.3]), np.array([0.7, 0.75])
     expected = problem.score(0.5, S, z)
     monkeypatch.setattr(kernels, "available", lambda: False)
@@ -142,7 +147,7 @@ def test_bad_candidates_raise_the_numpy_pipelines_errors():
     before (the kernel defers to the validating numpy path)."""
     from gaitplan.exceptions import ParameterError
 
-    problem = Problem()
+    problem = _paper()
     for S, z in (([np.nan], [0.7]), ([0.2], [-0.7]), ([0.0], [0.7])):
         with pytest.raises(ParameterError):
             problem.score(0.4, S, z)
@@ -154,7 +159,7 @@ def test_the_optimum_is_the_numpy_pipelines():
     kernel as through the numpy pipeline, at two of the main job's speeds."""
     from gaitplan.search.optimizer import optimize
 
-    problem = Problem()
+    problem = _paper()
     for speed in (0.4, 1.7):
         fast = optimize(problem, speed, keep_result=False)
         with numpy_pipeline():
