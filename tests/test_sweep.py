@@ -173,7 +173,8 @@ def test_executors_give_the_same_rows(tmp_path, reference, executor):
     assert len({r[4] for r in rows}) >= 1
     table = _csv(out)
     assert list(table[0]) == [
-        "motors.n", "speed", "eta", "step_length", "com_height", "msr", "feasible", "binding"
+        "motors.n", "speed", "eta", "step_length", "com_height", "msr", "feasible", "binding",
+        "message",
     ]  # fmt: skip
     assert sorted((float(r["motors.n"]), float(r["speed"])) for r in table) == [
         (100.0, 0.4), (100.0, 0.8), (150.0, 0.4), (150.0, 0.8)

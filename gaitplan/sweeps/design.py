@@ -469,9 +469,8 @@ def load_design(path: str | os.PathLike[str]) -> Design:
         loaded = _robot(robot, ())
     except GaitplanError as exc:
         raise DesignError(src, f"robot: {exc}") from None
-    leg_joints = {j for leg in loaded.legs.values() for j in leg.joint_names}
     space = ParameterSpace(
-        joints=tuple(j for j in loaded.joint_names if j in leg_joints),
+        joints=loaded.leg_joint_names,
         generated=description.urdf_path() is None,
     )
 
@@ -597,6 +596,10 @@ def compute_row(context: SweepContext, row: Row) -> RowResult:
     Dask worker (whose nanny sets OPENBLAS_NUM_THREADS=1): a multi-threaded BLAS
     sums in another order, which moved an optimum's MSR by 6e-11 here, so that
     results would otherwise depend on the executor.
+
+    A row whose design the model refuses (a :class:`GaitplanError`: legs that
+    cannot reach the search box, say) is an infeasible row whose message names
+    the reason; the sweep goes on with the others.
     """
     import scipy.optimize  # noqa: F401  (loads SciPy's own BLAS first, for the limit to cover it)
     from threadpoolctl import threadpool_limits
@@ -604,9 +607,27 @@ def compute_row(context: SweepContext, row: Row) -> RowResult:
     from gaitplan.search.optimizer import optimize
 
     t0 = time.perf_counter()
-    with threadpool_limits(limits=1, user_api="blas"):
-        problem, bounds = design_problem(context, row.point, row.eta)
-        opt = optimize(problem, row.speed, bounds=bounds, keep_result=False)
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    try:
+        with threadpool_limits(limits=1, user_api="blas"):
+            problem, bounds = design_problem(context, row.point, row.eta)
+            opt = optimize(problem, row.speed, bounds=bounds, keep_result=False)
+    except GaitplanError as exc:
+        # A design the model refuses (legs that cannot reach the search box, a motor
+        # table the robot rejects, ...) is an answer for this row, not the sweep's end.
+        nan = float("nan")
+        return RowResult(
+            key=row.key,
+            step_length=nan,
+            com_height=nan,
+            msr=nan,
+            feasible=False,
+            binding=(),
+            message=f"not optimised: {exc}",
+            n_evaluations=0,
+            seconds=time.perf_counter() - t0,
+            worker=worker,
+        )
     return RowResult(
         key=row.key,
         step_length=opt.step_length,
@@ -617,5 +638,5 @@ def compute_row(context: SweepContext, row: Row) -> RowResult:
         message=opt.message,
         n_evaluations=int(opt.n_evaluations),
         seconds=time.perf_counter() - t0,
-        worker=f"{socket.gethostname()}:{os.getpid()}",
+        worker=worker,
     )

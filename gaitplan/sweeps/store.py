@@ -28,7 +28,16 @@ from gaitplan.sweeps.design import Design, Row, RowResult
 
 STORE_NAME = "sweep.sqlite"
 #: The columns after the varied paths in the CSV (contract).
-RESULT_COLUMNS = ("speed", "eta", "step_length", "com_height", "msr", "feasible", "binding")
+RESULT_COLUMNS = (
+    "speed",
+    "eta",
+    "step_length",
+    "com_height",
+    "msr",
+    "feasible",
+    "binding",
+    "message",
+)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -235,6 +244,7 @@ def table(design: Design, results: dict[str, RowResult]) -> list[dict]:
             msr=res.msr,
             feasible=res.feasible,
             binding=";".join(res.binding),
+            message=res.message,
         )
         out.append(d)
     return out
