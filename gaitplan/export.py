@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitplan.exceptions import ParameterError, ResultFileError
-from gaitplan.fileio import atomic_write
+from gaitplan.fileio import atomic_write, write_together
 from gaitplan.robot.biped import Robot
 from gaitplan.robot.kinematics import configuration, leg_motion
 
@@ -89,7 +89,8 @@ class ControllerWalk:
     def write(self, folder: str | os.PathLike[str]) -> list[Path]:
         """Write ``folder/walk.csv`` and ``folder/walk.npz`` atomically; the paths written.
 
-        Both are written or neither: if the second cannot be written, the first is removed.
+        Both are written or neither (:func:`gaitplan.fileio.write_together`): if the second
+        cannot be written, the first does not appear either.
         """
         folder = Path(folder)
         table, cols = self.csv_table(), self.csv_columns()
@@ -118,13 +119,11 @@ class ControllerWalk:
         def write_npz(f):
             np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
 
-        written = [atomic_write(folder / "walk.csv", write_csv)]
-        try:
-            written.append(atomic_write(folder / "walk.npz", write_npz, binary=True))
-        except BaseException:
-            written[0].unlink(missing_ok=True)
-            raise
-        return written
+        with write_together():  # both files or neither
+            return [
+                atomic_write(folder / "walk.csv", write_csv),
+                atomic_write(folder / "walk.npz", write_npz, binary=True),
+            ]
 
 
 def controller_walk(

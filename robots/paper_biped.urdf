@@ -87,42 +87,42 @@
     <child link="left_hip_yaw_link" />
     <origin xyz="0.0 0.06 -0.2" rpy="0.0 -0.0 0.0" />
     <axis xyz="0.0 0.0 1.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-0.7853981633974483" upper="0.7853981633974483" />
   </joint>
   <joint name="left_hip_roll" type="revolute">
     <parent link="left_hip_yaw_link" />
     <child link="left_hip_roll_link" />
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0" />
     <axis xyz="1.0 0.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-0.5235987755982988" upper="0.7853981633974483" />
   </joint>
   <joint name="left_hip_pitch" type="revolute">
     <parent link="left_hip_roll_link" />
     <child link="left_thigh" />
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0" />
     <axis xyz="0.0 1.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-2.0943951023931953" upper="0.5235987755982988" />
   </joint>
   <joint name="left_knee" type="revolute">
     <parent link="left_thigh" />
     <child link="left_shank" />
     <origin xyz="0.0 0.0 -0.3" rpy="0.0 -0.0 0.0" />
     <axis xyz="0.0 1.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="0.0" upper="2.6179938779914944" />
   </joint>
   <joint name="left_ankle_pitch" type="revolute">
     <parent link="left_shank" />
     <child link="left_ankle_pitch_link" />
     <origin xyz="0.0 0.0 -0.3" rpy="0.0 -0.0 0.0" />
     <axis xyz="0.0 1.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-1.3089969389957472" upper="0.767944870877505" />
   </joint>
   <joint name="left_ankle_roll" type="revolute">
     <parent link="left_ankle_pitch_link" />
     <child link="left_foot" />
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0" />
     <axis xyz="1.0 0.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-0.6108652381980153" upper="0.3490658503988659" />
   </joint>
   <joint name="left_sole_joint" type="fixed">
     <parent link="left_foot" />
@@ -134,42 +134,42 @@
     <child link="right_hip_yaw_link" />
     <origin xyz="0.0 -0.06 -0.2" rpy="0.0 -0.0 0.0" />
     <axis xyz="0.0 0.0 1.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-0.7853981633974483" upper="0.7853981633974483" />
   </joint>
   <joint name="right_hip_roll" type="revolute">
     <parent link="right_hip_yaw_link" />
     <child link="right_hip_roll_link" />
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0" />
     <axis xyz="1.0 0.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-0.7853981633974483" upper="0.5235987755982988" />
   </joint>
   <joint name="right_hip_pitch" type="revolute">
     <parent link="right_hip_roll_link" />
     <child link="right_thigh" />
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0" />
     <axis xyz="0.0 1.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-2.0943951023931953" upper="0.5235987755982988" />
   </joint>
   <joint name="right_knee" type="revolute">
     <parent link="right_thigh" />
     <child link="right_shank" />
     <origin xyz="0.0 0.0 -0.3" rpy="0.0 -0.0 0.0" />
     <axis xyz="0.0 1.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="0.0" upper="2.6179938779914944" />
   </joint>
   <joint name="right_ankle_pitch" type="revolute">
     <parent link="right_shank" />
     <child link="right_ankle_pitch_link" />
     <origin xyz="0.0 0.0 -0.3" rpy="0.0 -0.0 0.0" />
     <axis xyz="0.0 1.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-1.3089969389957472" upper="0.767944870877505" />
   </joint>
   <joint name="right_ankle_roll" type="revolute">
     <parent link="right_ankle_pitch_link" />
     <child link="right_foot" />
     <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0" />
     <axis xyz="1.0 0.0 0.0" />
-    <limit effort="10000.0" velocity="1000.0" lower="-3.141592653589793" upper="3.141592653589793" />
+    <limit effort="10000.0" velocity="1000.0" lower="-0.3490658503988659" upper="0.6108652381980153" />
   </joint>
   <joint name="right_sole_joint" type="fixed">
     <parent link="right_foot" />

@@ -107,7 +107,7 @@ def test_a_candidate_scores_the_same_alone_and_in_a_batch():
         alone = problem.score(0.6, S[k : k + 1], z[k : k + 1])
         assert alone.msr[0] == pytest.approx(batch.msr[k], rel=1e-14, nan_ok=True)
         for n in batch.worst:
-            assert alone.worst[n][0] == pytest.approx(batch.worst[n][k], abs=1e-14)
+            assert alone.worst[n][0] == pytest.approx(batch.worst[n][k], abs=1e-14, nan_ok=True)
 
 
 def test_problems_the_kernel_does_not_cover_use_the_numpy_pipeline():

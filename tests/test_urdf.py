@@ -158,13 +158,16 @@ def test_cli_reports_gaitplan_errors_in_one_line(tmp_path, capsys):
 
 def test_shipped_paper_urdf_is_what_the_generator_writes():
     """The default robot loads from gaitplan/data/paper_biped.urdf (no URDF writer imported);
-    that file must be byte for byte what paper_biped_urdf() writes now. If this fails, the
-    generator changed: rewrite the file with ``gaitplan urdf -o gaitplan/data/paper_biped.urdf``."""
+    that file, and the copy users see in robots/, must be byte for byte what
+    paper_biped_urdf() writes now. If this fails, the generator changed: rewrite both with
+    ``gaitplan urdf -o gaitplan/data/paper_biped.urdf`` and ``-o robots/paper_biped.urdf``."""
     from gaitplan.robot.biped import PAPER_URDF_FILE
 
-    assert PAPER_URDF_FILE.read_text(encoding="utf-8") == paper_biped_urdf(), (
-        "stale gaitplan/data/paper_biped.urdf: rewrite it with `gaitplan urdf -o` that path"
-    )
+    robots_copy = Path(__file__).resolve().parents[1] / "robots" / "paper_biped.urdf"
+    for shipped in (PAPER_URDF_FILE, robots_copy):
+        assert shipped.read_text(encoding="utf-8") == paper_biped_urdf(), (
+            f"stale {shipped}: rewrite it with `gaitplan urdf -o` that path"
+        )
 
 
 def test_loading_and_scoring_the_paper_robot_imports_no_urdf_writer_scipy_or_matplotlib():

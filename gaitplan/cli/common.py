@@ -282,21 +282,18 @@ def add_output_arguments(p: argparse.ArgumentParser, what: str) -> None:
 def save_outputs(result, args: argparse.Namespace) -> list:
     """Write ``--save`` and ``--csv`` of an EvalResult; the paths written, in order.
 
-    Both are rendered before either is renamed into place, so a failure writing
-    the second (a full disk) removes the first: both files or neither.
+    Both are written and synced to temporary files before either is renamed into
+    place (:func:`gaitplan.fileio.write_together`), so a failure writing the second
+    (a full disk) leaves neither new file, and any old files at those paths intact.
     """
-    from pathlib import Path
+    from gaitplan.fileio import write_together
 
     written = []
-    try:
+    with write_together():
         if args.save:
             written.append(result.save(args.save))
         if args.csv:
             written.append(result.to_csv(args.csv))
-    except BaseException:
-        for path in written:
-            Path(path).unlink(missing_ok=True)
-        raise
     return written
 
 

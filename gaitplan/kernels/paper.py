@@ -13,10 +13,17 @@ does over arrays, with the same formulas in the same order:
 3. GC from the analytic reach (robot/reach.py: segment ends and the roots of
    d . d' by bracketing and safeguarded Newton), SC (signed distance from the
    AZR or the DSP hull), FFL and YML, each with its worst value and time;
-4. where GC holds, both legs' closed-form joint speeds and torques
-   (robot/kinematics.py, ``_fast_motion``), the motor power
+4. where GC holds, both legs' closed-form joint angles, speeds and torques
+   (robot/kinematics.py, ``_fast_motion``, the knee-forward branch), the
+   largest excursion of an angle beyond its URDF range (``joint_position``,
+   scoring/constraints/joint_limits.py), the motor power
    a tau^2 + b tau qd + c qd^2 per joint (clipped at zero without
    regeneration) and its trapezoidal integral over the samples, then J.
+
+A candidate whose knee-forward angles leave the URDF's range on a leg whose
+knee may also bend backward gets status BRANCH: the numpy pipeline decides
+there whether the knee-backward branch stays inside (robot/kinematics.py,
+``leg_motion``).
 
 No array is allocated per sample. The numpy pipeline stays the reference
 (tests/test_fused.py checks this kernel against it and against the per-sample
@@ -30,12 +37,16 @@ import math
 import numba as nb
 import numpy as np
 
-#: Status codes of a candidate.
-OK, UNREACHABLE, OUT_OF_RANGE, INVALID = 0, 1, 2, 3
+#: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it).
+OK, UNREACHABLE, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4
 #: Order of the constraints in the kernel's outputs.
-GEOMETRY, ZMP, FRICTION, YAW = 0, 1, 2, 3
-#: Output columns: worst (4), time (4), energy, status, J, ok (4), margin (4), feasible.
-WORST, TIME, ENERGY, STATUS, MSR, OK_, MARGIN, FEASIBLE, N_OUT = 0, 4, 8, 9, 10, 11, 15, 19, 20
+GEOMETRY, ZMP, FRICTION, YAW, JOINT_POSITION = 0, 1, 2, 3, 4
+#: Number of constraints in the outputs.
+N_CON = 5
+#: Output columns: worst (5), time (5), energy, status, J, ok (5), margin (5), feasible.
+WORST, TIME, ENERGY, STATUS, MSR, OK_, MARGIN, FEASIBLE, N_OUT = 0, 5, 10, 11, 12, 13, 18, 23, 24
+#: Length of score_batch's params.
+N_PARAMS = 126
 
 _RTOL_VSS = 1e-14
 _MAX_ITER_VSS = 100
@@ -415,10 +426,13 @@ def _hull_sdf(px, py, S, W, hx, hy):
 
 
 @nb.njit(cache=True, inline="always")
-def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen):
-    """Summed motor power [W] of one leg (closed form, robot/kinematics.py); NaN if unreachable.
+def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen, qlim):
+    """(summed motor power [W], largest excursion of a joint angle beyond its range [rad])
+    of one leg (closed form, robot/kinematics.py); (NaN, NaN) if unreachable.
 
-    geo: (L1, L2, r_h x, y, z); coef (3, 6): a, b, c of the leg's joints, trunk to foot.
+    geo: (L1, L2, r_h x, y, z); coef (3, 6): a, b, c of the leg's joints, trunk to foot;
+    qlim (19,): the joints' signs (6), lower (6) and upper (6) bounds [rad] (-inf, +inf:
+    none), and the knee-backward flag.
     """
     L1 = geo[0]
     L2 = geo[1]
@@ -430,7 +444,7 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen):
     D2 = d0 * d0 + r2
     c4 = (D2 - (L1 * L1 + L2 * L2)) * (1.0 / (2.0 * L1 * L2))
     if abs(c4) > 1.0:
-        return np.nan
+        return np.nan, np.nan
     s4 = math.sqrt(1.0 - c4 * c4)
     ir = 1.0 / r
     c2 = -(d2 * ir)
@@ -440,6 +454,17 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen):
     Y = -(d0 * k1 + r * k2)
     X = r * k1 - d0 * k2
     iD2 = 1.0 / D2
+    # Joint angles as robot/kinematics.py's _fast_motion (theta1 = 0), then q = sign theta.
+    th2 = math.atan2(s2, c2)
+    th3 = math.atan2(Y, X)
+    th4 = math.acos(c4)
+    ths = (0.0, th2, th3, th4, -(th3 + th4), -th2)
+    excess = -np.inf
+    for i in range(6):
+        qi = qlim[i] * ths[i]
+        e_i = max(qi - qlim[12 + i], qlim[6 + i] - qi)
+        if e_i > excess:
+            excess = e_i
     s3 = Y * iD2
     c3 = X * iD2
     qd1 = (d1 * v2 - d2 * v1) / r2
@@ -473,7 +498,7 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen):
         if not regen and p < 0.0:
             p = 0.0
         total += p
-    return total
+    return total, excess
 
 
 @nb.njit(cache=True)
@@ -486,11 +511,16 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
     ankle + com_offset - hip (joint origins), the IK offset (3) = cf.ankle +
     com_offset - cf.hip, L1, L2, r_h (3) = com_offset - cf.hip and 3 unused; then
     per leg a, b, c of its joints trunk to foot (2, 3, 6); then each constraint's
-    limit (4), margin scale (4) and the verdicts' tolerance. Constraint order
-    geometry, zmp, friction, yaw. Energy [J] and J are NaN where GC fails or the
-    closed form cannot reach; status OK, UNREACHABLE, OUT_OF_RANGE (omega T / 2
-    overflows) or INVALID (V, S or z_c not finite and > 0). With ``gc_only`` only
-    GC's worst, time and margin are computed.
+    limit (4), margin scale (4) and the verdicts' tolerance (params[:85]); then
+    whether ``joint_position`` is judged (1.0 or 0.0), per leg its joints' signs (6),
+    URDF lower (6) and upper (6) bounds [rad] and whether its knee may bend backward
+    (2, 19), and joint_position's limit and margin scale (params[85:126]).
+    Constraint order geometry, zmp, friction, yaw, joint_position (its worst is
+    -inf and ok where it is not judged). Energy [J] and J are NaN where GC fails
+    or the closed form cannot reach; status OK, UNREACHABLE, OUT_OF_RANGE
+    (omega T / 2 overflows), INVALID (V, S or z_c not finite and > 0) or BRANCH
+    (module docstring). With ``gc_only`` only GC's worst, time and margin are
+    computed.
     """
     scal = params[0:12]
     legs = params[12:40].reshape((2, 14))
@@ -498,6 +528,10 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
     lim = params[76:80]
     scale = params[80:84]
     tolerance = params[84]
+    judge_q = params[85] != 0.0
+    qlims = params[86:124].reshape((2, 19))
+    lim_q = params[124]
+    scale_q = params[125]
     W, C, dsp, grav = scal[0], scal[1], scal[2], scal[3]
     ea, eb, hx_azr, hy_azr = scal[4], scal[5], scal[6], scal[7]
     mass, fsign, gc_lo, gc_hi = scal[8], scal[9], scal[10], scal[11]
@@ -567,6 +601,10 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
         t_prev = 0.0
         ok_ik = True
         inv = 0.5 / dxh
+        q_w = -np.inf
+        q_t = ts[0]
+        q_leg0 = -np.inf
+        q_leg1 = -np.inf
         for i in range(n):
             t = ts[i]
             seg = ss[i]
@@ -608,16 +646,22 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
                 f1 = fsign * ydd
                 f2 = mass * grav
                 _swing(s, C, t_ss, t, ph, sw)
-                pl = _leg_power(
+                pl, el = _leg_power(
                     legs[0, 3] - x, 0.5 * W + legs[0, 4] - y, legs[0, 5] - z,
-                    -xd, -yd, 0.0, w * f0, w * f1, w * f2, geo_l, coef[0], regen,
+                    -xd, -yd, 0.0, w * f0, w * f1, w * f2, geo_l, coef[0], regen, qlims[0],
                 )  # fmt: skip
-                pr = _leg_power(
+                pr, er = _leg_power(
                     sw[0] + legs[1, 3] - x, -0.5 * W + legs[1, 4] - y, sw[1] + legs[1, 5] - z,
                     sw[2] - xd, -yd, sw[3], (1 - w) * f0, (1 - w) * f1, (1 - w) * f2,
-                    geo_r, coef[1], regen,
+                    geo_r, coef[1], regen, qlims[1],
                 )  # fmt: skip
                 pw = pl + pr
+                q_leg0 = max(q_leg0, el)
+                q_leg1 = max(q_leg1, er)
+                e_q = max(el, er)
+                if e_q > q_w:
+                    q_w = e_q
+                    q_t = t
                 if not math.isfinite(pw):
                     ok_ik = False
                 if i > 0:
@@ -633,6 +677,10 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
         motion = reach and ok_ik
         out[k, ENERGY] = e if motion else np.nan
         out[k, STATUS] = UNREACHABLE if reach and not ok_ik else OK
+        if motion and judge_q:
+            for leg, e_leg in ((0, q_leg0), (1, q_leg1)):
+                if e_leg > tolerance and qlims[leg, 18] != 0.0:
+                    out[k, STATUS] = BRANCH  # the knee-backward branch may stay inside
         msr = e / (mass * grav * s) if motion else np.nan
         out[k, MSR] = msr
         feasible = motion and math.isfinite(msr)
@@ -646,4 +694,17 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
             out[k, OK_ + c] = 1.0 if ok_c else 0.0
             out[k, MARGIN + c] = m_c
             feasible = feasible and ok_c
+        # joint_position: judged on the motion (none: not judged, as the numpy pipeline)
+        if motion and judge_q:
+            ok_q = q_w <= lim_q + tolerance
+            out[k, WORST + JOINT_POSITION] = q_w
+            out[k, TIME + JOINT_POSITION] = q_t
+            out[k, MARGIN + JOINT_POSITION] = (lim_q - q_w) / scale_q
+            out[k, OK_ + JOINT_POSITION] = 1.0 if ok_q else 0.0
+            feasible = feasible and ok_q
+        else:
+            out[k, WORST + JOINT_POSITION] = np.nan if judge_q else -np.inf
+            out[k, TIME + JOINT_POSITION] = np.nan
+            out[k, MARGIN + JOINT_POSITION] = np.nan
+            out[k, OK_ + JOINT_POSITION] = 1.0
         out[k, FEASIBLE] = 1.0 if feasible else 0.0

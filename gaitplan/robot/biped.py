@@ -63,6 +63,26 @@ _ALIGN_TOL = 1e-6  # [-], rotation-matrix entries: trunk already aligned with th
 _PARALLEL_TOL = 1e-3  # [rad]: two soles count as parallel (iCub's differ by 2e-5 rad)
 
 
+#: A URDF position bound beyond this magnitude [rad] counts as none (Pinocchio's default
+#: bounds are +-1.8e308).
+_NO_POSITION_LIMIT = 1e10
+
+
+def position_limits(model: pin.Model, idx_q: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The URDF position range (lower, upper) [rad] of the coordinates ``idx_q``.
+
+    -inf (+inf) where the URDF declares no bound (not finite, or beyond 1e10 in
+    magnitude: Pinocchio's default for a joint without limits); docs/model.md,
+    "Physical model", Limits.
+    """
+    idx = list(idx_q)
+    lower = np.asarray(model.lowerPositionLimit, dtype=float)[idx].copy()
+    upper = np.asarray(model.upperPositionLimit, dtype=float)[idx].copy()
+    lower[~np.isfinite(lower) | (lower < -_NO_POSITION_LIMIT)] = -np.inf
+    upper[~np.isfinite(upper) | (upper > _NO_POSITION_LIMIT)] = np.inf
+    return lower, upper
+
+
 def revolute_axis(joint: pin.JointModel) -> np.ndarray | None:
     """Unit axis of a 1-DOF revolute joint in its own frame, or None for other joints."""
     name = joint.shortname()
@@ -97,9 +117,10 @@ class Leg:
         knee_forward: +1 or -1, the sign of the knee angle that bends the knee
             forward (moves the ankle backwards, -x of the trunk, relative to the thigh).
         min_length: The shortest hip-to-ankle distance the knee allows [m]: the
-            knee bent forward from the reference configuration as far as its
-            joint limit lets it, at most folded flat (|l_thigh - l_shank| when the
-            limit allows a full fold); docs/model.md, "Kinematics and torques".
+            knee bent from the reference configuration (forward or backward) as
+            far as its joint limits let it, at most folded flat (|l_thigh -
+            l_shank| when the limits allow a full fold); docs/model.md,
+            "Kinematics and torques".
     """
 
     name: str
@@ -969,8 +990,13 @@ def _find_legs(
         knee_forward = -1.0 if ankle_motion_x > 0 else 1.0
         idx_q = model.joints[knee_joint].idx_q
         lower, upper = model.lowerPositionLimit[idx_q], model.upperPositionLimit[idx_q]
-        bend = upper if knee_forward > 0 else -lower  # from the reference (neutral) angle 0
-        min_length = _shortest_reach(hip, knee, ankle_trunk, axis_trunk, knee_forward, bend)
+        # Bends from the reference (neutral) angle 0, forward and backward (the IK takes the
+        # backward branch where only that one stays inside the limits).
+        ahead, back = (upper, -lower) if knee_forward > 0 else (-lower, upper)
+        min_length = min(
+            _shortest_reach(hip, knee, ankle_trunk, axis_trunk, knee_forward, ahead),
+            _shortest_reach(hip, knee, ankle_trunk, axis_trunk, -knee_forward, back),
+        )
         legs.append(
             dict(
                 joint_names=tuple(model.names[j] for j in chain),

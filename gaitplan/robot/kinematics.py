@@ -84,7 +84,7 @@ import numpy as np
 import pinocchio as pin
 
 from gaitplan.exceptions import ParameterError, UnreachablePoseError
-from gaitplan.robot.biped import Leg, Robot, revolute_axis
+from gaitplan.robot.biped import Leg, Robot, position_limits, revolute_axis
 
 #: Methods of :func:`leg_motion`.
 METHODS = ("fast", "reference", "auto", "numerical")
@@ -96,6 +96,9 @@ _IK_MAX_STEP = 0.5  # [rad], largest Newton step norm
 _KNEE_SEED = 0.6  # [rad], knee bend of a cold start
 _SEED_MIN_KNEE = 0.05  # [rad], q_ref's knee must bend forward by this much to seed the IK
 _GEOMETRY_TOL = 1e-9  # [m], [-]: tolerance of the closed-form geometry test
+#: A joint angle within this of its URDF range counts as inside [rad] (the verdict
+#: tolerance of the ``joint_position`` constraint).
+LIMIT_TOLERANCE = 1e-9
 _CANONICAL_AXES = np.array(
     [[0, 0, 1], [1, 0, 0], [0, 1, 0], [0, 1, 0], [0, 1, 0], [1, 0, 0]], dtype=float
 )
@@ -290,26 +293,109 @@ def _relative_jacobian_from_data(robot: Robot, data: pin.Data, leg: Leg) -> np.n
 # -- reference path (per sample, any robot) -------------------------------------
 
 
-def seed_angles(robot: Robot, leg: Leg | str) -> np.ndarray:
+def seed_angles(robot: Robot, leg: Leg | str, branch: float | None = None) -> np.ndarray:
     """The cold-start leg angles (6,) [rad] of the IK, trunk to foot.
 
-    The leg's angles in ``robot.q_ref`` when its knee bends forward there (by
-    more than 0.05 rad), else the knee bent forward by 0.6 rad and every other
-    joint zero.
+    ``branch`` +1 (the knee-forward branch): the leg's angles in ``robot.q_ref``
+    when its knee bends forward there (by more than 0.05 rad), else the knee
+    bent forward by 0.6 rad and every other joint zero. ``branch`` -1 (the
+    knee-backward branch, :func:`leg_motion`): the knee bent backward by 0.6 rad,
+    every other joint zero. Default: the branch the knee's range prefers
+    (:func:`knee_branch`).
     """
     leg = robot.leg(leg)
-    if robot.q_ref is not None:
+    if branch is None:
+        branch = knee_branch(robot, leg)
+    if robot.q_ref is not None and branch > 0:
         angles = np.asarray(robot.q_ref, dtype=float)[list(leg.q_idx)]
         if leg.knee_forward * angles[leg.knee] > _SEED_MIN_KNEE:
             return angles.copy()
     angles = np.zeros(6)
-    angles[leg.knee] = leg.knee_forward * _KNEE_SEED
+    angles[leg.knee] = branch * leg.knee_forward * _KNEE_SEED
     return angles
 
 
-def _seed(robot: Robot, leg: Leg, q: np.ndarray) -> None:
+def _seed(robot: Robot, leg: Leg, q: np.ndarray, branch: float | None = None) -> None:
     """Set the leg of ``q`` to a cold start (:func:`seed_angles`)."""
-    q[list(leg.q_idx)] = seed_angles(robot, leg)
+    q[list(leg.q_idx)] = seed_angles(robot, leg, branch)
+
+
+# -- joint limits and the IK's two knee branches -----------------------------------------
+
+
+def leg_position_limits(robot: Robot, leg: Leg | str) -> tuple[np.ndarray, np.ndarray]:
+    """The URDF range (lower, upper) (6,) [rad] of the leg's joints, trunk to foot.
+
+    -inf / +inf where the URDF declares no bound
+    (:func:`gaitplan.robot.biped.position_limits`).
+    """
+    leg = robot.leg(leg)
+    key = ("position_limits", leg.name)
+    if key not in robot.cache:
+        robot.cache[key] = position_limits(robot.model, leg.q_idx)
+    return robot.cache[key]
+
+
+def _knee_bends(robot: Robot, leg: Leg) -> tuple[float, float]:
+    """(most forward, most backward) bend [rad] the knee's URDF range allows from the
+    reference angle 0, each signed so that > 0 is a bend that way (<= 0: none)."""
+    lower, upper = leg_position_limits(robot, leg)
+    lo, hi = lower[leg.knee], upper[leg.knee]
+    return (hi, -lo) if leg.knee_forward > 0 else (-lo, hi)
+
+
+def knee_branch(robot: Robot, leg: Leg | str) -> float:
+    """The IK's first knee branch: +1 (knee forward) unless the knee's URDF range allows
+    no forward bend but a backward one (-1)."""
+    ahead, back = _knee_bends(robot, robot.leg(leg))
+    return -1.0 if ahead <= 0.0 < back else 1.0
+
+
+def backward_knee_allowed(robot: Robot, leg: Leg | str) -> bool:
+    """Whether the IK may try the knee-backward branch after the knee-forward one: the
+    first branch is forward (:func:`knee_branch`) and the knee's range holds a backward
+    bend."""
+    leg = robot.leg(leg)
+    return knee_branch(robot, leg) > 0 and _knee_bends(robot, leg)[1] > 0.0
+
+
+def limit_excess(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The largest excursion of the angles ``q`` (..., N, J) beyond [lower, upper] [rad],
+    over the N samples and J joints -> (...); negative inside (the smallest clearance),
+    -inf where no joint has a bound."""
+    excess = np.maximum(q - upper, lower - q)
+    return excess.max(axis=(-2, -1))
+
+
+def _honour_limits(robot: Robot, leg: Leg, first: LegMotion, backward) -> LegMotion:
+    """The motion ``first`` of the IK's first knee branch (:func:`knee_branch`), with each
+    candidate (a row of the leading axes) whose knee-forward angles leave the URDF's range
+    replaced by its knee-backward motion where that one stays inside at every sample
+    (``backward(idx)`` solves the candidate ``idx``; only where
+    :func:`backward_knee_allowed`).
+
+    Where neither branch stays inside, the first branch's pose is kept, unclamped: it
+    reaches its sole, and the ``joint_position`` constraint judges it.
+    """
+    lower, upper = leg_position_limits(robot, leg)
+    if not backward_knee_allowed(robot, leg):
+        return first
+    bad = limit_excess(first.q, lower, upper) > LIMIT_TOLERANCE
+    if not bad.any():
+        return first
+    rows = np.flatnonzero(bad.reshape(-1))
+    flat = [a.reshape(-1, *a.shape[-2:]) for a in (first.q, first.qd, first.tau)]
+    out = [a.copy() for a in flat]
+    for r in rows:
+        try:
+            back = backward(np.unravel_index(r, bad.shape))
+        except UnreachablePoseError:  # the backward branch does not reach: keep the first
+            continue
+        if limit_excess(back.q, lower, upper) <= LIMIT_TOLERANCE:
+            for o, b in zip(out, (back.q, back.qd, back.tau), strict=True):
+                o[r] = b
+    shape = first.q.shape
+    return LegMotion(q=out[0].reshape(shape), qd=out[1].reshape(shape), tau=out[2].reshape(shape))
 
 
 def _newton(
@@ -393,7 +479,7 @@ def solve_ik(
     return q
 
 
-def _reference_motion(robot, leg, com, vcom, sole, vsole, force, t) -> LegMotion:
+def _reference_motion(robot, leg, com, vcom, sole, vsole, force, t, branch=1.0) -> LegMotion:
     batch = com.shape[:-2]
     n = com.shape[-2]
     flat = [x.reshape(-1, n, 3) for x in (com, vcom, sole, vsole, force)]
@@ -402,7 +488,7 @@ def _reference_motion(robot, leg, com, vcom, sole, vsole, force, t) -> LegMotion
     q_idx = list(leg.q_idx)
     for b in range(flat[0].shape[0]):
         q = pin.neutral(robot.model)
-        _seed(robot, leg, q)
+        _seed(robot, leg, q, branch)
         qd = np.zeros(6)
         for k in range(n):
             c, vc, s, vs, f = (x[b, k] for x in flat)
@@ -466,8 +552,14 @@ def _workspace(robot: Robot, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
     return ws
 
 
-def _fast_motion(robot, leg, cf: ClosedFormLeg, com, vcom, sole, vsole, force, t) -> LegMotion:
-    """Closed-form q, qd, tau (module docstring), computed in place in a reused workspace."""
+def _fast_motion(
+    robot, leg, cf: ClosedFormLeg, com, vcom, sole, vsole, force, t, branch=1.0
+) -> LegMotion:
+    """Closed-form q, qd, tau (module docstring), computed in place in a reused workspace.
+
+    ``branch`` -1 gives the knee-backward branch: theta4 = -acos(...), sin(theta4) <= 0
+    (every later formula holds with the signed sin(theta4)).
+    """
     L1, L2 = cf.thigh, cf.shank
     r_h = robot.com_offset - cf.hip  # c - h, constant (trunk upright) [m]
     off = cf.ankle + r_h  # d = ankle - hip = sole - com + off [m]
@@ -496,6 +588,8 @@ def _fast_motion(robot, leg, cf: ClosedFormLeg, com, vcom, sole, vsole, force, t
     np.multiply(c4, c4, out=s4)
     np.subtract(1.0, s4, out=s4)
     np.sqrt(s4, out=s4)  # sin(theta4) >= 0: knee forward
+    if branch < 0:
+        np.negative(s4, out=s4)  # knee backward
     np.divide(1.0, r, out=ir)
     np.multiply(dz, ir, out=c2)
     np.negative(c2, out=c2)  # cos(theta2) = -dz / r
@@ -520,6 +614,8 @@ def _fast_motion(robot, leg, cf: ClosedFormLeg, com, vcom, sole, vsole, force, t
     np.arctan2(s2, c2, out=q[..., 1])
     np.arctan2(Y, X, out=q[..., 2])
     np.arccos(c4, out=q[..., 3])
+    if branch < 0:
+        np.negative(q[..., 3], out=q[..., 3])
     np.add(q[..., 2], q[..., 3], out=q[..., 4])
     np.negative(q[..., 4], out=q[..., 4])
     np.negative(q[..., 1], out=q[..., 5])
@@ -615,7 +711,6 @@ class SerialLeg:
         axes: (6, 3) joint axes in their own frames (unit).
         skew: (6, 3, 3) [a_i]x; skew2: (6, 3, 3) [a_i]x^2.
         sole_rot: (3, 3), sole_pos: (3,) [m]: the sole frame in the last joint's frame.
-        seed: (6,) cold-start angles [rad] (:func:`seed_angles`).
     """
 
     rot: np.ndarray
@@ -625,7 +720,6 @@ class SerialLeg:
     skew2: np.ndarray
     sole_rot: np.ndarray
     sole_pos: np.ndarray  # [m]
-    seed: np.ndarray  # [rad]
 
 
 def serial_leg(robot: Robot, leg: Leg | str) -> SerialLeg:
@@ -654,7 +748,6 @@ def serial_leg(robot: Robot, leg: Leg | str) -> SerialLeg:
             skew2=skew @ skew,
             sole_rot=sole.rotation.copy(),
             sole_pos=sole.translation.copy(),
-            seed=seed_angles(robot, leg),
         )
     return robot.cache[key]
 
@@ -687,14 +780,15 @@ def _sole_jacobian(p_sole: np.ndarray, axes: np.ndarray, points: np.ndarray) -> 
     return J
 
 
-def _chain_ik(chain: SerialLeg, target: np.ndarray):
-    """Newton on all targets (B, 3) (sole positions in the trunk frame, sole flat).
+def _chain_ik(chain: SerialLeg, target: np.ndarray, seed: np.ndarray):
+    """Newton on all targets (B, 3) (sole positions in the trunk frame, sole flat) from
+    ``seed`` (6,) [rad].
 
     Returns (q (B, 6), converged (B,) bool, residual (B,)); the last Newton
     Jacobian data are recomputed by the caller.
     """
     b = target.shape[0]
-    q = np.broadcast_to(chain.seed, (b, 6)).copy()
+    q = np.broadcast_to(seed, (b, 6)).copy()
     residual = np.full(b, np.inf)
     active = np.arange(b)
     for _ in range(_IK_MAX_ITER):
@@ -731,13 +825,14 @@ def _chain_ik(chain: SerialLeg, target: np.ndarray):
     return q, converged, residual
 
 
-def _numerical_motion(robot, leg, com, vcom, sole, vsole, force, t) -> LegMotion:
-    """q, qd, tau of the numerical path (module docstring) on all samples at once."""
+def _numerical_motion(robot, leg, com, vcom, sole, vsole, force, t, branch=1.0) -> LegMotion:
+    """q, qd, tau of the numerical path (module docstring) on all samples at once;
+    ``branch`` +1 the knee-forward branch, -1 the knee-backward one."""
     chain = serial_leg(robot, leg)
     shape = com.shape[:-1]
     c_trunk = robot.com_offset  # trunk COM in the trunk frame [m]
     target = (sole - com + c_trunk).reshape(-1, 3)  # sole in the trunk frame (upright) [m]
-    q, converged, residual = _chain_ik(chain, target)
+    q, converged, residual = _chain_ik(chain, target, seed_angles(robot, leg, branch))
     if not converged.all():
         bad = ~converged.reshape(shape)
         ext = leg_extension(robot, leg, com, sole)
@@ -747,12 +842,12 @@ def _numerical_motion(robot, leg, com, vcom, sole, vsole, force, t) -> LegMotion
         if lacking[idx] > 0:
             raise UnreachablePoseError(leg.name, time, lacking=float(lacking[idx]))
         raise UnreachablePoseError(leg.name, time, residual=float(residual.reshape(shape)[idx]))
-    knee = leg.knee_forward * q[:, leg.knee]
+    knee = branch * leg.knee_forward * q[:, leg.knee]
     if (knee <= 0).any():
         i = int(np.argmin(knee))
         idx = np.unravel_index(i, shape)
         time = None if t is None else float(np.broadcast_to(t, shape)[idx])
-        raise UnreachablePoseError(leg.name, time)  # the backward-knee branch
+        raise UnreachablePoseError(leg.name, time)  # landed on the other knee branch
     _, _, axes, points = _chain_fk(chain, q)
     # Relative Jacobian of the trunk COM w.r.t. the sole: column i = [-w_i x (c - p_i); -w_i].
     J = np.empty((q.shape[0], 6, 6))
@@ -829,9 +924,21 @@ def leg_motion(
     if arrays[0].ndim < 2:
         arrays = [a[None, :] for a in arrays]
     if method == "reference":
-        return _reference_motion(robot, leg, *arrays, t)
-    if method != "numerical" and robot.allow_closed_form:
+        solve = _reference_motion
+    elif method != "numerical" and robot.allow_closed_form and closed_form_leg(robot, leg):
         cf = closed_form_leg(robot, leg)
-        if cf is not None:
-            return _fast_motion(robot, leg, cf, *arrays, t)
-    return _numerical_motion(robot, leg, *arrays, t)
+
+        def solve(robot, leg, *args, branch=1.0):
+            return _fast_motion(robot, leg, cf, *args, branch=branch)
+    else:
+        solve = _numerical_motion
+    first = solve(robot, leg, *arrays, t, branch=knee_branch(robot, leg))
+    times = None if t is None else np.broadcast_to(t, arrays[0].shape[:-1])
+
+    def backward(idx: tuple) -> LegMotion:
+        """The knee-backward motion of the one candidate ``idx`` (N samples)."""
+        one = [a[idx][None] for a in arrays]
+        m = solve(robot, leg, *one, None if times is None else times[idx][None], branch=-1.0)
+        return LegMotion(q=m.q[0], qd=m.qd[0], tau=m.tau[0])
+
+    return _honour_limits(robot, leg, first, backward)

@@ -14,8 +14,9 @@ Geometry, in the trunk frame at the zero configuration (legs straight, feet flat
     sole centre        ankle - (0, 0, l_ankle)        (fixed link ``<side>_sole``)
 
 A fixed link ``trunk_com`` sits at the trunk origin. The knee bends forward for
-positive knee angles (axis +y). Joint limits are +-pi rad with large effort and
-velocity limits, so that the model itself never limits the gait. Visual
+positive knee angles (axis +y). Joint position limits are a human's ranges of
+motion (:data:`JOINT_RANGES`; docs/model.md, "Joint position limits"), with
+large effort and velocity limits, so that only the position limits can bind. Visual
 geometry (a box trunk, cylinder thigh and shank, box feet of the sole size) is
 only for display.
 
@@ -61,7 +62,39 @@ _AXES = {
     "ankle_pitch": (0.0, 1.0, 0.0),
     "ankle_roll": (1.0, 0.0, 0.0),
 }
-_LIMIT = yourdfpy.Limit(effort=1.0e4, velocity=1.0e3, lower=-np.pi, upper=np.pi)
+#: Position ranges (lower, upper) [rad] of the LEFT leg's joints: a human's ranges of
+#: motion (hip flexion 120 deg, extension 30 deg, abduction 45 deg, adduction 30 deg,
+#: internal and external rotation 45 deg; knee flexion 150 deg; ankle inversion 35 deg,
+#: eversion 20 deg) except the ankle's pitch, which is a humanoid robot's (Talos:
+#: dorsiflexion 75 deg, plantarflexion 44 deg): with the trunk upright and the sole flat
+#: the ankle dorsiflexes by about half the knee's bend, beyond a human's 20-35 deg as soon
+#: as the knee bends 40-70 deg (docs/model.md, "Joint position limits"). With the axes of
+#: ``_AXES``: hip pitch > 0 extends the hip (the foot moves back), knee > 0 flexes it,
+#: ankle pitch > 0 is plantarflexion, hip roll > 0 moves the left foot outward
+#: (abduction), ankle roll > 0 lifts the left foot's outer edge (eversion). The right
+#: leg's roll and yaw ranges are mirrored (y -> -y).
+JOINT_RANGES = {
+    "hip_yaw": (-np.deg2rad(45.0), np.deg2rad(45.0)),
+    "hip_roll": (-np.deg2rad(30.0), np.deg2rad(45.0)),
+    "hip_pitch": (-np.deg2rad(120.0), np.deg2rad(30.0)),
+    "knee": (0.0, np.deg2rad(150.0)),
+    "ankle_pitch": (-np.deg2rad(75.0), np.deg2rad(44.0)),
+    "ankle_roll": (-np.deg2rad(35.0), np.deg2rad(20.0)),
+}
+_MIRRORED = ("hip_yaw", "hip_roll", "ankle_roll")  # rotations about z and x flip with y
+_EFFORT = 1.0e4  # [N m], large: never binds
+_VELOCITY = 1.0e3  # [rad/s], large: never binds
+
+
+def joint_range(side: str, joint: str) -> tuple[float, float]:
+    """The position range (lower, upper) [rad] of ``joint`` (a :data:`LEG_JOINTS` name) of
+    the ``side`` ("left" or "right") leg (:data:`JOINT_RANGES`, mirrored for the right)."""
+    lower, upper = JOINT_RANGES[joint]
+    if side == "right" and joint in _MIRRORED:
+        lower, upper = -upper, -lower
+    return float(lower), float(upper)
+
+
 _LIMB_RADIUS = 0.025  # [m], display only
 _FOOT_THICKNESS = 0.02  # [m], display only
 _TRUNK_DEPTH = 0.2  # [m], x extent of the display / inertia box
@@ -242,7 +275,7 @@ def paper_biped_urdf(
                     child=child,
                     origin=_translation(xyz),
                     axis=np.array(_AXES[joint]),
-                    limit=_LIMIT,
+                    limit=yourdfpy.Limit(_EFFORT, _VELOCITY, *joint_range(side, joint)),
                 )
             )
             parent = child

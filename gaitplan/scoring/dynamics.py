@@ -855,7 +855,7 @@ def lumped_dynamics(
         m = leg_motion(robot, n, com, com_vel, pos, vel, f, t=t)
         qs[n], qd[n], tau[n] = m.q, m.qd, m.tau
         qdd[n] = closed_form_qdd(robot, closed_form_leg(robot, n), com, com_vel, com_acc,
-                                 pos, vel, acc)  # fmt: skip
+                                 pos, vel, acc, q=m.q)  # fmt: skip
         wrench[n] = np.concatenate([f, np.cross(com - pos, f)], axis=-1)
     M = np.cross(com, F)
     zmp = np.empty((*shape, 2))
@@ -882,8 +882,13 @@ def closed_form_qdd(
     sole: np.ndarray,
     sole_vel: np.ndarray,
     sole_acc: np.ndarray,
+    q: np.ndarray | None = None,
 ) -> np.ndarray:
     """Joint accelerations (..., 6) [rad/s^2] of a closed-form leg (trunk upright, sole flat).
+
+    ``q`` (..., 6), the leg's angles, gives the knee branch (a knee bent backward,
+    :func:`gaitplan.robot.kinematics.leg_motion`, has sin theta4 < 0); default the
+    knee-forward branch.
 
     The second time derivative of the closed form of
     :mod:`gaitplan.robot.kinematics` (d = ankle - hip, r^2 = d_y^2 + d_z^2,
@@ -913,6 +918,8 @@ def closed_form_qdd(
     l12 = L1 * L2
     c4 = (D2 - L1 * L1 - L2 * L2) / (2.0 * l12)
     s4 = np.sqrt(1.0 - c4 * c4)
+    if q is not None:
+        s4 = np.where(cf.signs[3] * np.asarray(q)[..., 3] < 0.0, -s4, s4)
     th2d = (dy * vz - dz * vy) / r2
     rd = (dy * vy + dz * vz) / r
     th2dd = (dy * az - dz * ay) / r2 - 2.0 * th2d * rd / r

@@ -3,7 +3,8 @@
 A :class:`~gaitplan.scoring.problem.Problem` scores through the kernel of
 :mod:`gaitplan.kernels.paper` when it can (:func:`fused_inputs`): numba
 importable, the proposed or fixed pattern, ``kinematics="fast"``, both legs
-with the closed-form IK and the default constraints (GC, SC, FFL, YML).
+with the closed-form IK and the paper model's constraints (GC, SC, FFL, YML,
+and ``joint_position`` where the URDF declares position limits).
 Otherwise, or inside :func:`numpy_pipeline`, it runs the numpy pipeline,
 which stays the reference (tests/test_fused.py checks the kernel against it
 and against the per-sample Pinocchio path). Where numba is missing the
@@ -32,7 +33,7 @@ if TYPE_CHECKING:
 #: Patterns the kernel implements.
 FUSED_METHODS = ("proposed", "fixed")
 #: Order of the constraints in the kernel's outputs.
-FUSED_CONSTRAINTS = ("geometry", "zmp", "friction", "yaw")
+FUSED_CONSTRAINTS = ("geometry", "zmp", "friction", "yaw", "joint_position")
 
 _state: dict = {"enabled": True, "compile_s": None, "kernel": None}
 #: Packed inputs per problem (kept beside it, not in it: a problem pickles as before).
@@ -59,9 +60,10 @@ def compile_seconds() -> float | None:
 class FusedInputs:
     """What the kernel needs of a problem, packed once (``score_batch``'s params)."""
 
-    params: np.ndarray  # (85,)
+    params: np.ndarray  # (126,)
     regeneration: bool
     n_samples: int
+    names: tuple[str, ...]  # the problem's constraints, a prefix of FUSED_CONSTRAINTS
 
 
 def fused_inputs(problem: Problem) -> FusedInputs | None:
@@ -77,12 +79,15 @@ def fused_inputs(problem: Problem) -> FusedInputs | None:
 
 
 def _pack(problem: Problem) -> FusedInputs | None:
-    from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS
+    from gaitplan.robot.kinematics import backward_knee_allowed, knee_branch, leg_position_limits
+    from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, JointPositionLimit
 
     opts = problem.options
     if opts.method not in FUSED_METHODS or opts.kinematics != "fast":
         return None
-    if tuple(problem.constraints) != tuple(DEFAULT_CONSTRAINTS):
+    constraints = tuple(problem.constraints)
+    judge_q = constraints == (*DEFAULT_CONSTRAINTS, JointPositionLimit())
+    if constraints != tuple(DEFAULT_CONSTRAINTS) and not judge_q:
         return None
     if getattr(opts, "model", "paper") != "paper":
         return None
@@ -92,6 +97,8 @@ def _pack(problem: Problem) -> FusedInputs | None:
     cfs = [closed_form_leg(robot, name) for name in ("left", "right")]
     if any(cf is None for cf in cfs):
         return None
+    if any(knee_branch(robot, name) < 0 for name in ("left", "right")):
+        return None  # the kernel solves the knee-forward branch only
     foot = problem.foot
     eta = 0.0 if opts.method == "fixed" else foot.eta
     mass = float(robot.mass)
@@ -125,12 +132,21 @@ def _pack(problem: Problem) -> FusedInputs | None:
     from gaitplan.scoring.constraints.base import TOLERANCE
 
     by_name = {con.name: con for con in problem.constraints}
-    limits = [by_name[n].limit_for(problem) for n in FUSED_CONSTRAINTS]
-    scales = [by_name[n].scale(problem) for n in FUSED_CONSTRAINTS]
+    limits = [by_name[n].limit_for(problem) for n in FUSED_CONSTRAINTS[:4]]
+    scales = [by_name[n].scale(problem) for n in FUSED_CONSTRAINTS[:4]]
+    qlims = np.zeros((2, 19))
+    for i, (name, cf) in enumerate(zip(("left", "right"), cfs, strict=True)):
+        lower, upper = leg_position_limits(robot, name)
+        qlims[i] = [*cf.signs, *lower, *upper, float(backward_knee_allowed(robot, name))]
+    qpos = JointPositionLimit()
+    tail = [float(judge_q), *qlims.ravel(), qpos.limit_for(problem), qpos.scale(problem)]
+    params = np.concatenate([scalars, legs.ravel(), coef.ravel(), limits, scales, [TOLERANCE],
+                             tail])  # fmt: skip
     return FusedInputs(
-        params=np.concatenate([scalars, legs.ravel(), coef.ravel(), limits, scales, [TOLERANCE]]),
+        params=params,
         regeneration=bool(opts.regeneration),
         n_samples=int(opts.n_samples),
+        names=FUSED_CONSTRAINTS[: 5 if judge_q else 4],
     )
 
 
@@ -182,8 +198,8 @@ def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
     from gaitplan.scoring.results import Scores
 
     kr = _kernel()
-    ok = out[:, kr.OK_ : kr.OK_ + 4] != 0.0
-    names = FUSED_CONSTRAINTS
+    ok = out[:, kr.OK_ : kr.OK_ + kr.N_CON] != 0.0
+    names = inputs.names
     return Scores(
         step_length=np.array(S, dtype=float).reshape(-1),
         com_height=np.array(z, dtype=float).reshape(-1),

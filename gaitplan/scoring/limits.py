@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitplan.robot.biped import Robot
+from gaitplan.robot.biped import Robot, position_limits
 from gaitplan.scoring.drive import DriveParams, rms
 
 #: The limits of the physical model, by constraint name (docs/model.md, "Physical model").
@@ -51,10 +51,7 @@ def joint_limits(robot: Robot, joint_names: tuple[str, ...]) -> JointLimits:
     ids = [model.getJointId(j) for j in joint_names]
     iq = [model.joints[i].idx_q for i in ids]
     iv = [model.joints[i].idx_v for i in ids]
-    lower = np.asarray(model.lowerPositionLimit, dtype=float)[iq].copy()
-    upper = np.asarray(model.upperPositionLimit, dtype=float)[iq].copy()
-    lower[~np.isfinite(lower) | (lower < -1e10)] = -np.inf
-    upper[~np.isfinite(upper) | (upper > 1e10)] = np.inf
+    lower, upper = position_limits(model, iq)
     return JointLimits(
         lower=lower,
         upper=upper,

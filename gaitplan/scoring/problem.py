@@ -50,10 +50,10 @@ from gaitplan.robot.biped import Robot, load_paper_robot
 from gaitplan.robot.kinematics import leg_motion
 from gaitplan.scoring import drive as drives
 from gaitplan.scoring.constraints import (
-    DEFAULT_CONSTRAINTS,
     LIMIT_CONSTRAINTS,
     Constraint,
     ConstraintResult,
+    paper_constraints,
     physical_constraints,
 )
 from gaitplan.scoring.dynamics import (
@@ -107,8 +107,8 @@ class Problem:
         dsp_ratio: T_ds / T.
         gravity: g [m/s^2].
         constraints: The constraints a gait must satisfy (default: under the paper's
-            model :data:`~gaitplan.scoring.constraints.DEFAULT_CONSTRAINTS`, GC, SC,
-            FFL, YML; under the physical model
+            model :func:`~gaitplan.scoring.constraints.paper_constraints`, GC, SC,
+            FFL, YML and the URDF's joint position limits; under the physical model
             :func:`~gaitplan.scoring.constraints.physical_constraints`); names must be
             unique.
         bus: The drives' shared DC bus (physical model; default: the paper robot's
@@ -162,7 +162,7 @@ class Problem:
             len(self.joint_names),
         )
         if constraints is None:
-            constraints = physical_constraints(self) if self.physical else DEFAULT_CONSTRAINTS
+            constraints = physical_constraints(self) if self.physical else paper_constraints(self)
         self.constraints = _check_constraints(constraints)
         self._settings: dict | None = None
 

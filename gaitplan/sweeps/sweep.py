@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gaitplan.exceptions import ClusterError
+from gaitplan.fileio import write_together
 from gaitplan.progress import ProgressBar
 from gaitplan.sweeps.design import Design, Row, RowResult, SweepContext, compute_row
 from gaitplan.sweeps.executors import lost_worker_errors
@@ -195,8 +196,9 @@ def run_sweep(
         path = store.path
     out = Path(out_dir)
     data = table(design, results)
-    files = [path, write_csv(design, data, out / "sweep.csv")]
-    parquet = write_parquet(design, data, out / "sweep.parquet")
+    with write_together():  # the two tables together or neither
+        files = [path, write_csv(design, data, out / "sweep.csv")]
+        parquet = write_parquet(design, data, out / "sweep.parquet")
     if parquet is not None:
         files.append(parquet)
     if plots:

@@ -4,10 +4,12 @@
 paper's order: GC (:mod:`.geometry`), SC (:mod:`.zmp`), FFL (:mod:`.friction`)
 and YML (:mod:`.yaw`). A :class:`~gaitplan.scoring.problem.Problem` holds a list
 of constraints (this one by default); the scorer, the optimiser, the CLI and the
-plots iterate that list. The interface is in :mod:`.base`. Under the physical model
-:func:`physical_constraints` gives the list: the same four (SC, FFL and YML on the
-multibody wrenches, :mod:`.contact`, when the legs have mass) and the joint and
-actuator limits (:mod:`.joint_limits`, :mod:`.motor_limits`).
+plots iterate that list. The interface is in :mod:`.base`. Under the paper's model
+:func:`paper_constraints` gives the list: these four, and the URDF's joint position
+limits (``joint_position``, :mod:`.joint_limits`) where the URDF declares some. Under
+the physical model :func:`physical_constraints` gives it: the same four (SC, FFL and
+YML on the multibody wrenches, :mod:`.contact`, when the legs have mass) and the joint
+and actuator limits (:mod:`.joint_limits`, :mod:`.motor_limits`).
 """
 
 from gaitplan.scoring.constraints.base import (
@@ -73,9 +75,25 @@ __all__ = [
     "WholeBodyGeometry",
     "YawMoment",
     "ZMPStability",
+    "paper_constraints",
     "physical_constraints",
     "worst_over_step",
 ]
+
+
+def paper_constraints(problem) -> tuple[Constraint, ...]:
+    """The constraints of the paper's model for ``problem`` (docs/model.md, "Constraints").
+
+    GC, SC, FFL and YML (:data:`DEFAULT_CONSTRAINTS`), then ``joint_position`` when
+    the URDF declares a position bound for some leg joint: the paper's model has no
+    joint limits, but a pose beyond the robot's own range is not a gait of it.
+    """
+    import numpy as np
+
+    lim = problem.joint_limits
+    if np.isfinite(np.concatenate([lim.lower, lim.upper])).any():
+        return (*DEFAULT_CONSTRAINTS, JointPositionLimit())
+    return DEFAULT_CONSTRAINTS
 
 
 def physical_constraints(problem) -> tuple[Constraint, ...]:
