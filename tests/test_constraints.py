@@ -21,6 +21,7 @@ from gaitplan.scoring.constraints import (
     DEFAULT_CONSTRAINTS,
     Constraint,
     ConstraintResult,
+    JointPositionLimit,
     worst_over_step,
 )
 from gaitplan.scoring.constraints.friction import friction
@@ -273,15 +274,17 @@ def paper_problem(paper_robot):
 
 def test_the_registry_is_one_list_of_named_constraints(paper_problem):
     """The default problem holds the registry's constraints, in the paper's order, each with
-    its own name, MODEL symbol, unit and needs; the scores and results use those names."""
-    assert paper_problem.constraints == DEFAULT_CONSTRAINTS
+    its own name, MODEL symbol, unit and needs, then the URDF's joint position limits (the
+    paper robot's URDF declares them); the scores and results use those names."""
+    assert paper_problem.constraints == (*DEFAULT_CONSTRAINTS, JointPositionLimit())
     assert [c.symbol for c in DEFAULT_CONSTRAINTS] == ["GC", "SC", "FFL", "YML"]
     assert [c.name for c in DEFAULT_CONSTRAINTS] == list(CONSTRAINT_NAMES)
     assert all(c.unit and c.needs == "pattern" for c in DEFAULT_CONSTRAINTS)
     s = paper_problem.score(0.4, [0.3], [0.65])
-    assert list(s.ok) == list(s.worst) == list(s.margin) == list(CONSTRAINT_NAMES)
+    names = [*CONSTRAINT_NAMES, "joint_position"]
+    assert list(s.ok) == list(s.worst) == list(s.margin) == names
     r = paper_problem.evaluate(0.4, 0.3, 0.65)
-    assert [c.symbol for c in r.constraints.values()] == ["GC", "SC", "FFL", "YML"]
+    assert [c.symbol for c in r.constraints.values()] == ["GC", "SC", "FFL", "YML", "QLIM"]
 
 
 def test_a_new_constraint_binds_in_the_report_and_shows_in_the_legend(paper_robot):

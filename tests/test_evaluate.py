@@ -106,7 +106,10 @@ def _assert_score_is_evaluate(problem: Problem, speed: float, S, z) -> None:
             assert s.worst[n][k] == pytest.approx(c.worst, rel=1e-12, abs=1e-15, nan_ok=True)
             # The step is mirror-symmetric in time (every constraint's value is even in t),
             # so a worst value is reached at t and -t: round-off picks which is reported.
-            assert abs(s.time[n][k]) == pytest.approx(abs(c.time), abs=1e-15, nan_ok=True)
+            # joint_position's worst is often reached at many samples (a joint at rest, as
+            # the hip yaw at 0): round-off picks among them, so its time is not compared.
+            if n != "joint_position":
+                assert abs(s.time[n][k]) == pytest.approx(abs(c.time), abs=1e-15, nan_ok=True)
             assert s.margin[n][k] == pytest.approx(c.margin, rel=1e-12, abs=1e-15, nan_ok=True)
         assert r.constraints["geometry"].ok == bool(np.isfinite(r.q).all())
 
@@ -145,14 +148,16 @@ def test_score_and_evaluate_agree_over_the_search_box(paper_robot, make):
 
 
 def test_a_short_shank_biped_gives_one_answer_below_its_reach():
-    """The new user's case: thigh 0.45 m, shank 0.15 m at z_c 0.25-0.55 m. The legs are at least
-    |l_thigh - l_shank| = 0.3 m long (plus the leg margin), so with the hips l_body + l_ankle =
-    0.25 m above the ankles no z_c below 0.556 m can stand: score and evaluate both say GC
-    violated with no MSR, and evaluate returns that result instead of raising."""
+    """The new user's case: thigh 0.45 m, shank 0.15 m at z_c 0.25-0.55 m. With the knee
+    folded to its 150 deg limit the legs are at least sqrt(l_t^2 + l_s^2 + 2 l_t l_s cos 150deg)
+    = 0.329 m long (plus the leg margin), so with the hips l_body + l_ankle = 0.25 m above the
+    ankles no z_c below 0.585 m can stand: score and evaluate both say GC violated with no
+    MSR, and evaluate returns that result instead of raising."""
     problem = _short_shank_problem()
     lo, hi = problem.com_height_range()
     m = problem.limits.leg_margin
-    assert lo == pytest.approx(0.2 + 0.05 + (0.45 - 0.15) + m * 0.6, abs=1e-12)
+    folded = math.sqrt(0.45**2 + 0.15**2 + 2 * 0.45 * 0.15 * math.cos(math.radians(150.0)))
+    assert lo == pytest.approx(0.2 + 0.05 + folded + m * 0.6, abs=1e-12)
     assert hi == pytest.approx(0.2 + 0.05 + (1 - m) * 0.6, abs=1e-12)
     z = np.linspace(0.25, 0.55, 7)
     S = np.full(7, 0.3)

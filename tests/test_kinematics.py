@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pinocchio as pin
@@ -64,13 +65,18 @@ def smooth_trajectory(robot, rng, k, n):
 
 @pytest.fixture(scope="module")
 def flipped_robot(paper_urdf):
-    """The paper's robot with the left knee and left hip roll axes reversed (-y, -x)."""
-    xml = paper_urdf
-    for joint, axis in (("left_knee", "0.0 -1.0 0.0"), ("left_hip_roll", "-1.0 0.0 0.0")):
-        pattern = rf'(<joint name="{joint}" type="revolute">.*?<axis xyz=")[^"]+(")'
-        xml, count = re.subn(pattern, rf"\g<1>{axis}\g<2>", xml, flags=re.S)
-        assert count == 1
-    return Robot.from_urdf(xml)
+    """The paper's robot with the left knee and left hip roll axes reversed (-y, -x), and
+    their position ranges with them (the same robot, other joint conventions)."""
+    root = ET.fromstring(paper_urdf)
+    for joint in root.iter("joint"):
+        if joint.get("name") in ("left_knee", "left_hip_roll"):
+            axis = joint.find("axis")
+            axis.set("xyz", " ".join(repr(-float(v)) for v in axis.get("xyz").split()))
+            limit = joint.find("limit")
+            lower, upper = float(limit.get("lower")), float(limit.get("upper"))
+            limit.set("lower", repr(-upper))
+            limit.set("upper", repr(-lower))
+    return Robot.from_urdf(ET.tostring(root, encoding="unicode"))
 
 
 @pytest.fixture(scope="module")

@@ -111,10 +111,11 @@ def test_ideal_drives_on_massless_legs_are_the_papers_model(paper_robot):
 
 
 def test_paper_model_keeps_its_four_constraints_and_motor(paper_robot):
-    """model="paper" has the paper's four constraints and motor; "physical" adds the limits
-    and, for the paper's robot, its assumed profile and bus."""
+    """model="paper" has the paper's four constraints and motor, and the URDF's joint
+    position limits; "physical" adds the other limits and, for the paper's robot, its
+    assumed profile and bus."""
     paper = Problem(paper_robot, options=ModelOptions(model="paper"))
-    assert paper.constraint_names == ("geometry", "zmp", "friction", "yaw")
+    assert paper.constraint_names == ("geometry", "zmp", "friction", "yaw", "joint_position")
     assert paper.motors == MotorParams()
     phys = paper.with_options(model="physical")
     assert phys.motors == PAPER_PHYSICAL_MOTOR and phys.bus == PAPER_PHYSICAL_BUS

@@ -89,8 +89,8 @@ def test_joint_order_and_axes_follow_model_md(paper_urdf):
     assert pin_names == [n for n, _ in expected]
     for name, axis in expected:
         np.testing.assert_array_equal(urdf.joint_map[name].axis, axis)
-        limit = urdf.joint_map[name].limit
-        assert limit.lower <= -np.pi + 1e-12 and limit.upper >= np.pi - 1e-12
+        limit = urdf.joint_map[name].limit  # a human-like range (tests/test_joint_limits.py)
+        assert -np.pi < limit.lower < limit.upper < np.pi
 
 
 def test_variant_lengths_reach_the_model(tmp_path):

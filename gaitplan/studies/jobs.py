@@ -68,7 +68,7 @@ class SCRelaxedProblem(Problem):
         s = super().score(speed, S, z)
         ok = {**s.ok, "zmp": np.ones_like(s.ok["zmp"])}
         margin = {**s.margin, "zmp": np.ones_like(s.margin["zmp"])}
-        feasible = np.logical_and.reduce([ok[n] for n in CONSTRAINT_NAMES])
+        feasible = np.logical_and.reduce([ok[n] for n in self.constraint_names])
         return replace(s, ok=ok, margin=margin, feasible=feasible)
 
 
