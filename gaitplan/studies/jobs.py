@@ -28,7 +28,6 @@ from typing import Any
 import numpy as np
 
 from gaitplan.model.params import MotorParams
-from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.scoring.problem import Problem, Scores
 from gaitplan.search.optimizer import Bounds
 from gaitplan.search.runner import OptimizeJob, run_jobs
