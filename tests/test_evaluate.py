@@ -107,9 +107,11 @@ def _assert_score_is_evaluate(problem: Problem, speed: float, S, z) -> None:
             # The step is mirror-symmetric in time (every constraint's value is even in t),
             # so a worst value is reached at t and -t: round-off picks which is reported.
             # joint_position's worst is often reached at many samples (a joint at rest, as
-            # the hip yaw at 0): round-off picks among them, so its time is not compared.
-            if n != "joint_position":
-                assert abs(s.time[n][k]) == pytest.approx(abs(c.time), abs=1e-15, nan_ok=True)
+            # the hip yaw at 0), and so is a worst of exactly 0 (SC: the ZMP held on the
+            # region's edge): round-off picks among them, so those times are not compared.
+            # (to 1e-12 s: the kernel's sample times differ from numpy's by round-off)
+            if n != "joint_position" and abs(c.worst) > 1e-12:
+                assert abs(s.time[n][k]) == pytest.approx(abs(c.time), abs=1e-12, nan_ok=True)
             assert s.margin[n][k] == pytest.approx(c.margin, rel=1e-12, abs=1e-15, nan_ok=True)
         assert r.constraints["geometry"].ok == bool(np.isfinite(r.q).all())
 

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from gaitplan.model.params import MotorParams
+from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.scoring.problem import Problem, Scores
 from gaitplan.search.optimizer import Bounds
 from gaitplan.search.runner import OptimizeJob, run_jobs
@@ -67,7 +68,7 @@ class SCRelaxedProblem(Problem):
         s = super().score(speed, S, z)
         ok = {**s.ok, "zmp": np.ones_like(s.ok["zmp"])}
         margin = {**s.margin, "zmp": np.ones_like(s.margin["zmp"])}
-        feasible = np.logical_and.reduce([ok[n] for n in self.constraint_names])
+        feasible = np.logical_and.reduce([ok[n] for n in CONSTRAINT_NAMES])
         return replace(s, ok=ok, margin=margin, feasible=feasible)
 
 

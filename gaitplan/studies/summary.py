@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 
 from gaitplan.fileio import atomic_write, write_text_atomic
-from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.scoring.problem import Problem
 from gaitplan.studies.attribution import (
     difference_contributions,
@@ -119,14 +118,15 @@ def write_reading(r: ReadingStudy, folder: Path) -> dict[str, str]:
     f5 = r.fig5
     grid = FeasibilityMap(f5.speed, f5.step_length, f5.com_height, f5.msr, f5.feasible, f5.ok)
     cut = grid.cut_by()
+    names = list(f5.ok)  # the map's constraints, in the order cut_by indexes
     rows = []
     for iz, z in enumerate(f5.com_height):
         for i_s, s in enumerate(f5.step_length):
             rows.append({
                 "step_length": s, "com_height": z, "msr": f5.msr[iz, i_s],
                 "feasible": bool(f5.feasible[iz, i_s]),
-                **{f"ok_{n}": bool(f5.ok[n][iz, i_s]) for n in CONSTRAINT_NAMES},
-                "cut_by": CONSTRAINT_NAMES[cut[iz, i_s]] if cut[iz, i_s] >= 0 else "",
+                **{f"ok_{n}": bool(f5.ok[n][iz, i_s]) for n in names},
+                "cut_by": names[cut[iz, i_s]] if cut[iz, i_s] >= 0 else "",
             })  # fmt: skip
     files = {"fig5_map_csv": write_csv(folder / "fig5_map.csv", rows).name}
     slices = [{"axis": "S", "step_length": x, "com_height": f5.optimum.com_height, "msr": y}
