@@ -1,7 +1,9 @@
-"""Shared fixtures: the paper's robot, loaded once per test session."""
+"""Shared fixtures: the paper's robot, loaded once per test session; the compiled kernels."""
 
 from __future__ import annotations
 
+import fcntl
+import os
 import sys
 from pathlib import Path
 
@@ -31,3 +33,31 @@ def paper_urdf(paper_params) -> str:
 def paper_robot(paper_params) -> Robot:
     """The paper's biped in Pinocchio (do not mutate)."""
     return load_paper_robot(paper_params)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels(tmp_path_factory) -> None:
+    """The compiled kernels of gaitplan.kernels, compiled once per session before any test.
+
+    numba compiles a kernel on its first call and caches it on disk (a fresh clone has no
+    cache): every later call, in this process or in one a test starts (a pool's worker, the
+    CLI), loads the cache instead of compiling again. Parallel test processes (pytest-xdist)
+    take a lock around the first call, so that one compiles while the others wait for its
+    cache. Where numba is missing there is nothing to compile.
+    """
+    import gaitplan.kernels as kernels
+
+    if not kernels.available():
+        return
+    from gaitplan.scoring.problem import ModelOptions, Problem
+
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent  # shared by the session's workers
+    with open(root / "kernels.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            for model in ("paper", "physical"):
+                Problem(options=ModelOptions(model=model)).score(0.4, [0.2], [0.8])
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)

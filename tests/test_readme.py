@@ -4,15 +4,18 @@ Every ```python block is executed in a fresh namespace in a temporary folder. Ev
 block made only of `gaitplan ...` and `python scripts/...` commands is run line by line,
 in order, in one temporary folder where the repository's `examples`, `robots` and
 `scripts` are linked (the README's relative paths), with small arguments: the main job
-at one speed, and browser playback written as HTML instead of served.
+at one speed, and browser playback written as HTML instead of served. Each command runs
+in this process as its program would (``python -m gaitplan`` / the script as ``__main__``,
+its exit code that of ``sys.exit``): what is tested is the commands, not the interpreter's
+start (tests/test_cli.py starts the real programs).
 """
 
 from __future__ import annotations
 
-import os
+import functools
 import re
+import runpy
 import shlex
-import subprocess
 import sys
 from pathlib import Path
 
@@ -47,20 +50,34 @@ def _small(argv: list[str]) -> list[str]:
         out[out.index("--speeds") + 1] = "0.4"
     if out[:2] == ["gaitplan", "play"] and "--html" not in out:
         out += ["--html", "played.html"]
-    if out[0] == "gaitplan":
-        return [sys.executable, "-m", "gaitplan", *out[1:]]
-    return [sys.executable, str(ROOT / out[1]), *out[2:]]
+    return out
+
+
+def _exit_code(argv: list[str], monkeypatch) -> int:
+    """Run ``gaitplan ...`` or ``python scripts/X.py ...`` in this process; its exit code."""
+    if argv[0] == "gaitplan":
+        monkeypatch.setattr(sys, "argv", argv)
+        run = functools.partial(runpy.run_module, "gaitplan", run_name="__main__")
+    else:
+        script = str(ROOT / argv[1])
+        monkeypatch.setattr(sys, "argv", [script, *argv[2:]])
+        run = functools.partial(runpy.run_path, script, run_name="__main__")
+    try:
+        run()
+    except SystemExit as exc:
+        return 0 if exc.code is None else exc.code
+    return 0
 
 
 @pytest.mark.parametrize("index", range(len(SHELL)))
-def test_shell_block_runs(index, tmp_path):
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg"}
+def test_shell_block_runs(index, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
     for folder in ("examples", "robots", "scripts"):
         (tmp_path / folder).symlink_to(ROOT / folder, target_is_directory=True)
     for line in SHELL[index].splitlines():
         if not line.strip():
             continue
-        argv = _small(shlex.split(line, comments=True))
-        proc = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True,
-                              timeout=600)  # fmt: skip
-        assert proc.returncode == 0, f"{line}\n{proc.stderr}"
+        code = _exit_code(_small(shlex.split(line, comments=True)), monkeypatch)
+        assert code == 0, f"{line}\n{capsys.readouterr().err}"
+        capsys.readouterr()

@@ -5,8 +5,10 @@ holds a complete earlier run, hold it at a chosen checkpoint (the
 GAITPLAN_HOLD_AT hook writes a marker file and waits there), send it a signal,
 and then check that the folder is exactly one run: the files on disk are those
 of its manifest with the same SHA-256, settings.json and the map's .npz carry
-the manifest's run id, and that run is the earlier one or the new one. No
+the manifest's run id, and that run is the earlier one or the new one; the next
+run (in this process, ``gaitplan run``: the same job) succeeds and cleans up. No
 test sleeps to synchronise: each waits for a file or a process, with a bound.
+Every run is of the paper's model, the cheaper job: what is tested is the folder.
 """
 
 from __future__ import annotations
@@ -31,10 +33,14 @@ ROOT = Path(__file__).resolve().parents[1]
 RUN_OPT = ROOT / "scripts" / "run_opt.py"
 psutil = pytest.importorskip("psutil")
 
+#: Every run is of the paper's model (the cheaper job; its kernel is compiled once per session).
+PAPER = ["--model", "paper", "--quiet"]
 #: The earlier run: three speeds with plots. The new run: two other speeds, no plots, so that
 #: any file of one left beside the other would show.
-EARLIER = ["--speeds", "0.3,0.5,0.8", "--workers", "2", "--quiet"]
-NEW = ["--speeds", "0.4,1.0", "--workers", "2", "--quiet", "--no-plots"]
+EARLIER = ["--speeds", "0.3,0.5,0.8", "--workers", "2", *PAPER]
+NEW = ["--speeds", "0.4,1.0", "--workers", "2", "--no-plots", *PAPER]
+#: The next run after an interrupted one, in this process (`gaitplan run`, the same job).
+AGAIN = ["--speeds", "0.4,1.0", "--workers", "1", "--no-plots", *PAPER]
 TIMEOUT = 240.0  # [s] bound of every wait (the machine may be loaded)
 
 
@@ -45,6 +51,12 @@ def _env(**extra: str) -> dict:
     return env
 
 
+def _run(out: Path, *args: str) -> subprocess.CompletedProcess:
+    """scripts/run_opt.py --out ``out`` ``args``, to its end (bounded by TIMEOUT)."""
+    return subprocess.run([sys.executable, str(RUN_OPT), "--out", str(out), *args], env=_env(),
+                          capture_output=True, text=True, timeout=TIMEOUT)  # fmt: skip
+
+
 def _wait_for(condition, what: str, timeout: float = TIMEOUT) -> None:
     """Wait until ``condition()`` is true, polling; fail after ``timeout`` seconds."""
     deadline = time.monotonic() + timeout
@@ -52,6 +64,32 @@ def _wait_for(condition, what: str, timeout: float = TIMEOUT) -> None:
         if time.monotonic() > deadline:
             raise AssertionError(f"timed out waiting for {what}")
         time.sleep(0.05)
+
+
+def _interrupt(out: Path, marker: Path, point: str, sig: int) -> tuple[int, str, list]:
+    """Start the new run into ``out``, hold it at checkpoint ``point``, send it ``sig``.
+
+    Returns its exit code, its stderr and the processes it had started (its pool's workers)
+    when it was held.
+    """
+    proc = subprocess.Popen(
+        [sys.executable, str(RUN_OPT), "--out", str(out), *NEW],
+        env=_env(GAITPLAN_HOLD_AT=point, GAITPLAN_HOLD_FILE=str(marker)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        _wait_for(lambda: marker.exists() or proc.poll() is not None, f"checkpoint {point}")
+        assert proc.poll() is None, proc.communicate()
+        workers = _descendants(proc.pid)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=TIMEOUT)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    return proc.returncode, err, workers
 
 
 def one_run(out: Path) -> str:
@@ -89,21 +127,17 @@ def one_run(out: Path) -> str:
 def earlier_run(tmp_path_factory) -> tuple[Path, str]:
     """A complete earlier run (kept pristine; each test copies it)."""
     out = tmp_path_factory.mktemp("earlier") / "results"
-    p = subprocess.run(
-        [sys.executable, str(RUN_OPT), "--out", str(out), *EARLIER],
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT,
-    )
+    p = _run(out, *EARLIER)
     assert p.returncode == 0, p.stderr
     return out, one_run(out)
 
 
-def _copy(earlier: Path, tmp_path: Path) -> Path:
+@pytest.fixture
+def earlier(earlier_run, tmp_path) -> tuple[Path, str]:
+    """A copy of the earlier run in tmp_path/results: (its folder, its run id)."""
     out = tmp_path / "results"
-    shutil.copytree(earlier, out)
-    return out
+    shutil.copytree(earlier_run[0], out)
+    return out, earlier_run[1]
 
 
 def _descendants(pid: int) -> list:
@@ -127,81 +161,43 @@ def _descendants(pid: int) -> list:
         ("exchanged", signal.SIGTERM),
     ],
 )
-def test_an_interrupted_run_leaves_one_whole_run_and_no_orphans(earlier_run, tmp_path, point, sig):
+def test_an_interrupted_run_leaves_one_whole_run_and_no_orphans(earlier, tmp_path, capsys,
+                                                                point, sig):  # fmt: skip
     """Interrupted at a checkpoint by a signal, the new run leaves the folder holding the
     earlier run or itself, whole, never a mix; before the swap it is the earlier run. No worker
     process outlives the run. SIGINT and SIGTERM end it with one line on stderr, no traceback,
     and exit 130 / 143; the next run into the folder succeeds and leaves nothing beside it."""
-    earlier, earlier_id = earlier_run
-    out = _copy(earlier, tmp_path)
-    marker = tmp_path / "held"
-    proc = subprocess.Popen(
-        [sys.executable, str(RUN_OPT), "--out", str(out), *NEW],
-        env=_env(GAITPLAN_HOLD_AT=point, GAITPLAN_HOLD_FILE=str(marker)),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        _wait_for(lambda: marker.exists() or proc.poll() is not None, f"checkpoint {point}")
-        assert proc.poll() is None, proc.communicate()
-        workers = _descendants(proc.pid)
-        if point == "job:1":
-            assert workers, "the pool's workers should be running"
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=TIMEOUT)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+    from gaitplan.cli import main
+
+    out, earlier_id = earlier
+    code, err, workers = _interrupt(out, tmp_path / "held", point, sig)
+    if point == "job:1":
+        assert workers, "the pool's workers should be running"
     _, alive = psutil.wait_procs(workers, timeout=30)
     assert not alive, f"orphaned workers: {[p.pid for p in alive]}"
     run_id = one_run(out)
     if point != "exchanged":
         assert run_id == earlier_id
     if sig == signal.SIGKILL:
-        assert proc.returncode == -signal.SIGKILL
+        assert code == -signal.SIGKILL
     else:
         lines = err.strip().splitlines()
-        assert proc.returncode == 128 + sig, err
+        assert code == 128 + sig, err
         assert len(lines) == 1 and "interrupted" in lines[0] and "Traceback" not in err
     # the next run succeeds, is whole, and removes what the killed one left beside the folder
-    p = subprocess.run(
-        [sys.executable, str(RUN_OPT), "--out", str(out), *NEW],
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT,
-    )
-    assert p.returncode == 0, p.stderr
+    assert main(["run", "--out", str(out), *AGAIN]) == 0, capsys.readouterr().err
     assert one_run(out) not in (earlier_id, run_id)
     assert sorted(x.name for x in tmp_path.iterdir()) == sorted(["results", "held"])
 
 
-def test_a_finished_rerun_replaces_the_whole_folder(earlier_run, tmp_path):
+def test_a_finished_rerun_replaces_the_whole_folder(earlier, capsys):
     """A rerun with fewer speeds and no plots leaves no file of the earlier run (no stale
     trajectories, no old plots), and two speeds that differ in the third decimal get two files."""
-    earlier, earlier_id = earlier_run
-    out = _copy(earlier, tmp_path)
-    p = subprocess.run(
-        [
-            sys.executable,
-            str(RUN_OPT),
-            "--out",
-            str(out),
-            "--speeds",
-            "0.401,0.404",
-            "--workers",
-            "1",
-            "--quiet",
-            "--no-plots",
-        ],
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT,
-    )
-    assert p.returncode == 0, p.stderr
+    from gaitplan.cli import main
+
+    out, earlier_id = earlier
+    argv = ["run", "--out", str(out), "--speeds", "0.401,0.404", "--workers", "1", "--no-plots"]
+    assert main([*argv, *PAPER]) == 0, capsys.readouterr().err
     manifest = read_manifest(out)
     assert manifest["run_id"] != earlier_id
     on_disk = {x.relative_to(out).as_posix() for x in out.rglob("*") if x.is_file()}
@@ -213,28 +209,11 @@ def test_a_finished_rerun_replaces_the_whole_folder(earlier_run, tmp_path):
     assert not list(out.glob("*.png"))
 
 
-def test_a_worker_error_is_one_line_exit_2_and_leaves_the_earlier_run(earlier_run, tmp_path):
+def test_a_worker_error_is_one_line_exit_2_and_leaves_the_earlier_run(earlier, tmp_path):
     """A speed the model refuses in a worker (1e-6 m/s) is reported as the project's one-line
     error naming it, exit 2, no broken pool, and the folder still holds the earlier run."""
-    earlier, earlier_id = earlier_run
-    out = _copy(earlier, tmp_path)
-    p = subprocess.run(
-        [
-            sys.executable,
-            str(RUN_OPT),
-            "--out",
-            str(out),
-            "--speeds",
-            "1e-6,0.4",
-            "--workers",
-            "2",
-            "--quiet",
-        ],
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT,
-    )
+    out, earlier_id = earlier
+    p = _run(out, "--speeds", "1e-6,0.4", "--workers", "2", *PAPER)
     lines = p.stderr.strip().splitlines()
     assert p.returncode == 2 and len(lines) == 1, p.stderr
     assert "speed = 1e-06" in lines[0] and "BrokenProcessPool" not in p.stderr
@@ -293,50 +272,30 @@ def big_tmpfs(tmp_path):
 @pytest.mark.parametrize(
     ("point", "sig"),
     [
-        (None, None),
         ("before_commit", signal.SIGKILL),
         ("exchanged", signal.SIGKILL),
         ("exchanged", signal.SIGTERM),
     ],
 )
-def test_a_mount_point_out_holds_one_whole_run(big_tmpfs, tmp_path, point, sig):
+def test_a_mount_point_out_holds_one_whole_run(big_tmpfs, tmp_path, capsys, point, sig):
     """--out on a mount point (which cannot be renamed) keeps its runs inside it and links the
     current one: after a first run, and after a second one interrupted before or after the
     switch, every path in the folder opens one whole run (the earlier one before the switch),
     and the next run removes what an interrupted one left."""
+    from gaitplan.cli import main
+
     out = big_tmpfs
-    first = subprocess.run([sys.executable, str(RUN_OPT), "--out", str(out), *EARLIER],
-                           env=_env(), capture_output=True, text=True, timeout=TIMEOUT)  # fmt: skip
+    first = _run(out, *EARLIER)
     assert first.returncode == 0, first.stderr
     first_id = one_run(out)
     assert (out / "optimal_gaits.csv").resolve().parent.parent == out / ".gaitplan-runs"
-    if point is None:
-        return
-    marker = tmp_path / "held"
-    proc = subprocess.Popen(
-        [sys.executable, str(RUN_OPT), "--out", str(out), *NEW],
-        env=_env(GAITPLAN_HOLD_AT=point, GAITPLAN_HOLD_FILE=str(marker)),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        _wait_for(lambda: marker.exists() or proc.poll() is not None, f"checkpoint {point}")
-        assert proc.poll() is None, proc.communicate()
-        proc.send_signal(sig)
-        proc.communicate(timeout=TIMEOUT)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+    _interrupt(out, tmp_path / "held", point, sig)
     run_id = one_run(out)
     if point == "before_commit":
         assert run_id == first_id
     else:
         assert run_id != first_id
-    again = subprocess.run([sys.executable, str(RUN_OPT), "--out", str(out), *NEW],
-                           env=_env(), capture_output=True, text=True, timeout=TIMEOUT)  # fmt: skip
-    assert again.returncode == 0, again.stderr
+    assert main(["run", "--out", str(out), *AGAIN]) == 0, capsys.readouterr().err
     one_run(out)
     assert len(list((out / ".gaitplan-runs").iterdir())) == 1
     assert all(p.exists() for p in out.iterdir())  # no link left that does not open
@@ -357,23 +316,7 @@ def test_a_full_disk_is_one_line_and_leaves_nothing(tmpfs):
     """On a disk that fills up while the run writes its files (a 300 kB tmpfs: the PNGs do not
     fit), the run ends with one line naming the folder, exit 2, and leaves the disk empty."""
     out = tmpfs / "results"
-    p = subprocess.run(
-        [
-            sys.executable,
-            str(RUN_OPT),
-            "--out",
-            str(out),
-            "--speeds",
-            "0.4,0.5,0.6,0.7",
-            "--workers",
-            "1",
-            "--quiet",
-        ],
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT,
-    )
+    p = _run(out, "--speeds", "0.4,0.5,0.6,0.7", "--workers", "1", *PAPER)
     lines = p.stderr.strip().splitlines()
     assert p.returncode == 2 and len(lines) == 1, p.stderr
     assert "Traceback" not in p.stderr and str(out) in lines[0] and "cannot write" in lines[0]

@@ -157,36 +157,14 @@ def test_row_keys_depend_on_settings_not_spelling(tmp_path):
 
 
 @pytest.mark.parametrize("executor", ["processes", "dask"])
-def test_executors_give_the_same_rows(tmp_path, reference, executor):
-    """A process pool and a Dask LocalCluster of 2 workers give every row once, with the
-    same MSR, S* and z_c* (to 1e-12) as the sweep in one process; the CSV has the
-    contract's columns, one row per design x speed x eta."""
+def test_executors_give_the_same_rows_though_a_worker_is_killed(tmp_path, reference, executor):
+    """A process pool and a Dask LocalCluster of 2 workers, one worker of which is killed
+    (SIGKILL, by its PID) once it has finished a row, mid-sweep: the sweep completes, every
+    row stored once, with the same MSR, S* and z_c* (to 1e-12) as the sweep in one process;
+    the CSV has the contract's columns, one row per design x speed x eta."""
     design_file, ref = reference
     out = tmp_path / "out"
-    p = subprocess.run(
-        _sweep_cmd(design_file, out, "--executor", executor, "--workers", "2", "--quiet"),
-        capture_output=True, text=True, env=_env(), cwd=ROOT, timeout=BOUND,
-    )  # fmt: skip
-    assert p.returncode == 0, p.stderr
-    rows = _store_rows(out)
-    _assert_same_values(rows, ref)
-    assert len({r[4] for r in rows}) >= 1
-    table = _csv(out)
-    assert list(table[0]) == [
-        "motors.n", "speed", "eta", "step_length", "com_height", "msr", "feasible", "binding",
-        "message",
-    ]  # fmt: skip
-    assert sorted((float(r["motors.n"]), float(r["speed"])) for r in table) == [
-        (100.0, 0.4), (100.0, 0.8), (150.0, 0.4), (150.0, 0.8)
-    ]  # fmt: skip
-
-
-def test_killed_worker_the_sweep_still_completes(tmp_path, reference):
-    """A pool worker killed (SIGKILL, by its PID) mid-sweep: the sweep completes, every
-    row stored once, with the values of an undisturbed sweep."""
-    design_file, ref = reference
-    out = tmp_path / "out"
-    proc = _start(_sweep_cmd(design_file, out, "--workers", "2"))
+    proc = _start(_sweep_cmd(design_file, out, "--executor", executor, "--workers", "2"))
     try:
         _wait_for_rows(proc, 1)
         killed = _store_rows(out)[0][4]
@@ -202,7 +180,14 @@ def test_killed_worker_the_sweep_still_completes(tmp_path, reference):
     _assert_same_values(rows, ref)
     # the killed worker finished only the row seen before the kill; new workers did the rest
     assert [r[4] for r in rows].count(killed) == 1
-    assert len(_csv(out)) == len(ref)
+    table = _csv(out)
+    assert list(table[0]) == [
+        "motors.n", "speed", "eta", "step_length", "com_height", "msr", "feasible", "binding",
+        "message",
+    ]  # fmt: skip
+    assert sorted((float(r["motors.n"]), float(r["speed"])) for r in table) == [
+        (100.0, 0.4), (100.0, 0.8), (150.0, 0.4), (150.0, 0.8)
+    ]  # fmt: skip
 
 
 def test_interrupted_sweep_resumes_without_loss_or_repeats(tmp_path, reference):
