@@ -87,10 +87,18 @@ def _assert_same_values(rows: list[tuple], reference: list[tuple]) -> None:
             assert (a is None and b is None) or abs(a - b) <= 1e-12 * max(1.0, abs(b)), (got, ref)
 
 
+def _sigint_as_at_a_terminal() -> None:
+    """In the child, before exec: SIGINT's default action, as a terminal's Ctrl-C meets it.
+
+    A shell without job control starts background commands with SIGINT ignored, and a
+    Python started so installs no KeyboardInterrupt handler: SIGINT would do nothing.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(cmd: list[str]) -> subprocess.Popen:
-    return subprocess.Popen(
-        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(), cwd=ROOT
-    )
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=_env(), cwd=ROOT, preexec_fn=_sigint_as_at_a_terminal)  # fmt: skip
 
 
 def _wait_for_rows(proc: subprocess.Popen, n: int) -> list[str]:
