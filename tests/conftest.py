@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-# Make the test helpers (pinocchio_refs) importable as top-level modules.
+# Make the test helpers (pinocchio_refs, children) importable as top-level modules.
 sys.path.insert(0, str(Path(__file__).parent))
 
 from gaitplan.model.params import BipedParams

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from children import sigint_as_at_a_terminal
 
 from gaitplan.exceptions import ResultFileError
 from gaitplan.result_folder import CURRENT, ResultFolder, read_manifest
@@ -57,15 +58,6 @@ def _run(out: Path, *args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=TIMEOUT)  # fmt: skip
 
 
-def _sigint_as_at_a_terminal() -> None:
-    """In the child, before exec: SIGINT's default action, as a terminal's Ctrl-C meets it.
-
-    A shell without job control starts background commands with SIGINT ignored, and a
-    Python started so installs no KeyboardInterrupt handler: SIGINT would do nothing.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _wait_for(condition, what: str, timeout: float = TIMEOUT) -> None:
     """Wait until ``condition()`` is true, polling; fail after ``timeout`` seconds."""
     deadline = time.monotonic() + timeout
@@ -84,7 +76,7 @@ def _interrupt(out: Path, marker: Path, point: str, sig: int) -> tuple[int, str,
     proc = subprocess.Popen(
         [sys.executable, str(RUN_OPT), "--out", str(out), *NEW],
         env=_env(GAITPLAN_HOLD_AT=point, GAITPLAN_HOLD_FILE=str(marker)),
-        preexec_fn=_sigint_as_at_a_terminal,
+        preexec_fn=sigint_as_at_a_terminal,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

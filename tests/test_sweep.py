@@ -10,6 +10,7 @@ import csv
 import functools
 import os
 import re
+import shutil
 import signal
 import socket
 import sqlite3
@@ -20,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import psutil
 import pytest
+from children import sigint_as_at_a_terminal
 
 from gaitplan.cli import main
 from gaitplan.sweeps.design import RowResult, design_problem, load_design
@@ -87,18 +89,9 @@ def _assert_same_values(rows: list[tuple], reference: list[tuple]) -> None:
             assert (a is None and b is None) or abs(a - b) <= 1e-12 * max(1.0, abs(b)), (got, ref)
 
 
-def _sigint_as_at_a_terminal() -> None:
-    """In the child, before exec: SIGINT's default action, as a terminal's Ctrl-C meets it.
-
-    A shell without job control starts background commands with SIGINT ignored, and a
-    Python started so installs no KeyboardInterrupt handler: SIGINT would do nothing.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _start(cmd: list[str]) -> subprocess.Popen:
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=_env(), cwd=ROOT, preexec_fn=_sigint_as_at_a_terminal)  # fmt: skip
+                            env=_env(), cwd=ROOT, preexec_fn=sigint_as_at_a_terminal)  # fmt: skip
 
 
 def _wait_for_rows(proc: subprocess.Popen, n: int) -> list[str]:
@@ -114,7 +107,8 @@ def _wait_for_rows(proc: subprocess.Popen, n: int) -> list[str]:
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory) -> tuple[Path, list[tuple]]:
-    """The design swept in this process (no pool): (design file, stored rows)."""
+    """The design swept in this process (no pool): (design file, stored rows); its output
+    folder is design_file.parent / "out" (read or copied, never changed)."""
     folder = tmp_path_factory.mktemp("reference")
     design_file = _write(folder, DESIGN)
     out = folder / "out"
@@ -221,13 +215,14 @@ def test_interrupted_sweep_resumes_without_loss_or_repeats(tmp_path, reference):
 
 
 def test_changed_design_computes_only_new_rows(tmp_path, reference):
-    """Adding a speed to a finished sweep computes only the rows of that speed."""
+    """Adding a speed to a finished sweep (a copy of the reference's) computes only the rows
+    of that speed."""
     design_file, ref = reference
     out = tmp_path / "out"
-    first = run_sweep(load_design(design_file), out, IN_PROCESS, progress=False, plots=False)
+    shutil.copytree(design_file.parent / "out", out)
     more = _write(tmp_path, DESIGN.replace("[0.4, 0.8]", "[0.4, 0.8, 0.6]"), "more.toml")
     second = run_sweep(load_design(more), out, IN_PROCESS, progress=False, plots=False)
-    assert (first.computed, second.skipped, second.computed) == (4, 4, 2)
+    assert (second.skipped, second.computed) == (4, 2)
     rows = _store_rows(out)
     assert len(rows) == len(second.rows) == 6
     old = {r[0] for r in ref}

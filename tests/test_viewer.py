@@ -16,6 +16,7 @@ import numpy as np
 import psutil
 import pytest
 import umsgpack
+from children import sigint_as_at_a_terminal
 
 from gaitplan.cli.play import play_main
 from gaitplan.exceptions import ResultFileError, ViewerError
@@ -167,6 +168,7 @@ def test_ctrl_c_ends_play_cleanly_with_the_server_gone(tmp_path):
     """SIGINT (Ctrl-C) to `play` ends it with status 0 and its server process gone."""
     proc = subprocess.Popen(
         [sys.executable, str(ROOT / "scripts" / "play.py"), *GAIT_ARGS, "--steps", "2"],
+        preexec_fn=sigint_as_at_a_terminal,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
