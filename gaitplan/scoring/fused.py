@@ -172,6 +172,9 @@ def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
         z = z.reshape(1)
     if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
         return None
+    # Contiguous, so that the kernel has one compiled signature (a strided slice, as the
+    # optimizer passes, would compile and cache a second one).
+    S, z = np.ascontiguousarray(S), np.ascontiguousarray(z)
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only)
     if _state["compile_s"] is None:
