@@ -1,20 +1,29 @@
-"""The fused scorer: Problem.score of the paper model in one compiled pass (docs/model.md, "Speed").
+"""The fused scorers: Problem.score in one compiled pass (docs/model.md, "Speed").
 
-A :class:`~gaitplan.scoring.problem.Problem` scores through the kernel of
-:mod:`gaitplan.kernels.paper` when it can (:func:`fused_inputs`): numba
-importable, the proposed or fixed pattern, ``kinematics="fast"``, both legs
-with the closed-form IK and the paper model's constraints (GC, SC, FFL, YML,
-and ``joint_position`` where the URDF declares position limits).
+A :class:`~gaitplan.scoring.problem.Problem` scores through a compiled kernel
+when it can (:func:`fused_inputs`): numba importable, the proposed or fixed
+pattern, ``kinematics="fast"`` and both legs with the closed-form IK; then
+
+- the paper's model with the default constraints (GC, SC, FFL, YML) through
+  :mod:`gaitplan.kernels.paper`,
+- the physical model with constraints of the kinds
+  :func:`~gaitplan.scoring.constraints.physical_constraints` gives (GC, SC,
+  FFL, YML lumped or on the multibody wrenches, the joint and drive limits;
+  any subset, in any order, with any limits) through
+  :mod:`gaitplan.kernels.physical`.
+
 Otherwise, or inside :func:`numpy_pipeline`, it runs the numpy pipeline,
-which stays the reference (tests/test_fused.py checks the kernel against it
-and against the per-sample Pinocchio path). Where numba is missing the
-numpy pipeline runs and a :class:`~gaitplan.kernels.FastPathWarning` says so
-once.
+which stays the reference (tests/test_fused.py and tests/test_fused_physical.py
+check the kernels against it and against the per-sample Pinocchio path). Where
+numba is missing the numpy pipeline runs and a
+:class:`~gaitplan.kernels.FastPathWarning` says so once.
 """
 
 from __future__ import annotations
 
 import contextlib
+import sys
+import threading
 import time
 import weakref
 from collections.abc import Iterator
@@ -35,7 +44,13 @@ FUSED_METHODS = ("proposed", "fixed")
 #: Order of the constraints in the kernel's outputs.
 FUSED_CONSTRAINTS = ("geometry", "zmp", "friction", "yaw", "joint_position")
 
-_state: dict = {"enabled": True, "compile_s": None, "kernel": None}
+_state: dict = {
+    "enabled": True,
+    "compile_s": None,
+    "kernel": None,
+    "physical_compile_s": None,
+    "physical_kernel": None,
+}
 #: Packed inputs per problem (kept beside it, not in it: a problem pickles as before).
 _INPUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -51,9 +66,10 @@ def numpy_pipeline() -> Iterator[None]:
         _state["enabled"] = before
 
 
-def compile_seconds() -> float | None:
-    """Seconds the first fused call of this process took (compiling or loading the cache)."""
-    return _state["compile_s"]
+def compile_seconds(model: str = "paper") -> float | None:
+    """Seconds the first fused call of ``model``'s kernel ("paper" or "physical") took in
+    this process (compiling it, or loading numba's disk cache); None before that call."""
+    return _state["physical_compile_s" if model == "physical" else "compile_s"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,7 +82,7 @@ class FusedInputs:
     names: tuple[str, ...]  # the problem's constraints, a prefix of FUSED_CONSTRAINTS
 
 
-def fused_inputs(problem: Problem) -> FusedInputs | None:
+def fused_inputs(problem: Problem) -> FusedInputs | PhysicalInputs | None:
     """The kernel's inputs for ``problem`` (packed once), or None where it cannot use them."""
     try:
         cached = _INPUTS[problem]
@@ -78,11 +94,13 @@ def fused_inputs(problem: Problem) -> FusedInputs | None:
     return cached
 
 
-def _pack(problem: Problem) -> FusedInputs | None:
+def _pack(problem: Problem) -> FusedInputs | PhysicalInputs | None:
     from gaitplan.robot.kinematics import backward_knee_allowed, knee_branch, leg_position_limits
     from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, JointPositionLimit
 
     opts = problem.options
+    if getattr(opts, "model", "paper") == "physical":
+        return _pack_physical(problem)
     if opts.method not in FUSED_METHODS or opts.kinematics != "fast":
         return None
     constraints = tuple(problem.constraints)
@@ -150,6 +168,36 @@ def _pack(problem: Problem) -> FusedInputs | None:
     )
 
 
+#: Seconds after which a first kernel call says on stderr that it is compiling.
+COMPILE_NOTICE_S = 3.0
+
+
+def _call(kernel, key: str, model: str, args: tuple, out: np.ndarray) -> None:
+    """``kernel.score_batch(*args, out)``; the first call of the process is timed into
+    ``_state[key]`` and, when it takes longer than :data:`COMPILE_NOTICE_S` (compiling: no
+    disk cache yet, or a stale one), says so once on stderr instead of hanging silently."""
+    if _state[key] is not None:
+        kernel.score_batch(*args, out)
+        return
+
+    def notice() -> None:
+        sys.stderr.write(
+            f"gaitplan: compiling the {model} model's fused scorer (numba, once: later runs "
+            "load it from the disk cache)...\n"
+        )
+        sys.stderr.flush()
+
+    timer = threading.Timer(COMPILE_NOTICE_S, notice)
+    timer.daemon = True
+    t0 = time.perf_counter()
+    timer.start()
+    try:
+        kernel.score_batch(*args, out)
+    finally:
+        timer.cancel()
+    _state[key] = time.perf_counter() - t0
+
+
 def _kernel():
     """The kernel module (imported on first use: it imports numba)."""
     module = _state.get("kernel")
@@ -177,12 +225,7 @@ def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     S, z = np.ascontiguousarray(S), np.ascontiguousarray(z)
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only)
-    if _state["compile_s"] is None:
-        t0 = time.perf_counter()
-        kernel.score_batch(*args, out)
-        _state["compile_s"] = time.perf_counter() - t0
-    else:
-        kernel.score_batch(*args, out)
+    _call(kernel, "compile_s", "paper", args, out)
     if (out[:, kernel.STATUS] >= kernel.OUT_OF_RANGE).any():  # the numpy path raises
         return None
     return out
@@ -195,6 +238,8 @@ def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
     inputs = fused_inputs(problem)
     if inputs is None:
         return None
+    if isinstance(inputs, PhysicalInputs):
+        return _physical_scores(problem, inputs, speed, S, z)
     out = _run(inputs, speed, S, z, False)
     if out is None:
         return None
@@ -223,7 +268,321 @@ def fused_reach_margin(problem: Problem, speed, S, z) -> np.ndarray | None:
     inputs = fused_inputs(problem)
     if inputs is None:
         return None
+    if isinstance(inputs, PhysicalInputs):
+        out = _run_physical(inputs, speed, S, z, True)
+        if out is None:
+            return None
+        gc = inputs.gc
+        return (gc.limit - out[:, _physical_kernel().WORST + gc.kind]) / gc.scale
     out = _run(inputs, speed, S, z, True)
     if out is None:
         return None
     return out[:, _kernel().MARGIN]
+
+
+# -- the physical model ----------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class _Judged:
+    """One constraint of the problem as the physical kernel computes it."""
+
+    name: str
+    kind: int  # the kernel's kind (gaitplan.kernels.physical)
+    limit: float
+    scale: float
+    motion: bool  # judged on the motion (NaN, ok, without one)
+
+
+@dataclass(frozen=True, eq=False)
+class PhysicalInputs:
+    """What the physical kernel needs of a problem, packed once (``score_batch``'s arrays)."""
+
+    arrays: tuple  # scal .. jp of score_batch, in its order
+    need: np.ndarray  # (N_KIND,) bool
+    gc: _Judged  # the pruning constraint (GC)
+    constraints: tuple[_Judged, ...]  # in the problem's order
+    regeneration: bool
+    n_samples: int
+
+
+def _kinds() -> dict[type, str]:
+    """The kernel's kind of each constraint class it implements."""
+    from gaitplan.scoring import constraints as c
+
+    return {
+        c.Geometry: "GEOMETRY",
+        c.WholeBodyGeometry: "WB_GEOMETRY",
+        c.ZMPStability: "ZMP",
+        c.MultibodyZMP: "MB_ZMP",
+        c.Friction: "FRICTION",
+        c.ContactFriction: "CONTACT_FRICTION",
+        c.YawMoment: "YAW",
+        c.ContactYaw: "CONTACT_YAW",
+        c.JointPositionLimit: "JOINT_POSITION",
+        c.JointVelocityLimit: "JOINT_VELOCITY",
+        c.JointEffortLimit: "JOINT_EFFORT",
+        c.MotorSpeedLimit: "MOTOR_SPEED",
+        c.VoltageLimit: "VOLTAGE",
+        c.CurrentLimit: "CURRENT",
+        c.RMSCurrentLimit: "RMS_CURRENT",
+    }
+
+
+def _physical_kernel():
+    """The physical kernel module (imported on first use: it imports numba)."""
+    module = _state.get("physical_kernel")
+    if module is None:
+        from gaitplan.kernels import physical as module
+
+        _state["physical_kernel"] = module
+    return module
+
+
+def _kind_numbers() -> dict[str, int]:
+    """The kernel's kind numbers by name, without importing the kernel (nor numba)."""
+    names = (
+        "GEOMETRY",
+        "WB_GEOMETRY",
+        "ZMP",
+        "MB_ZMP",
+        "FRICTION",
+        "CONTACT_FRICTION",
+        "YAW",
+        "CONTACT_YAW",
+        "JOINT_POSITION",
+        "JOINT_VELOCITY",
+        "JOINT_EFFORT",
+        "MOTOR_SPEED",
+        "VOLTAGE",
+        "CURRENT",
+        "RMS_CURRENT",
+    )
+    return {n: i for i, n in enumerate(names)}
+
+
+def _limit_bounds(problem: Problem, kind: str) -> np.ndarray | None:
+    """The per-joint bounds a limit constraint compares with (None for the other kinds)."""
+    lim, drive = problem.joint_limits, problem.drive
+    return {
+        "JOINT_POSITION": np.concatenate([lim.lower, lim.upper]),
+        "JOINT_VELOCITY": lim.velocity,
+        "JOINT_EFFORT": lim.effort,
+        "MOTOR_SPEED": drive.omega_max,
+        "VOLTAGE": drive.U_supply,
+        "CURRENT": drive.I_peak,
+        "RMS_CURRENT": drive.I_cont,
+    }.get(kind)
+
+
+#: The joint axes of a closed-form leg, trunk to foot (robot/kinematics.py).
+_CANONICAL_AXES = np.array(
+    [[0, 0, 1], [1, 0, 0], [0, 1, 0], [0, 1, 0], [0, 1, 0], [1, 0, 0]], float
+)
+
+
+def _pack_physical(problem: Problem) -> PhysicalInputs | None:
+    from gaitplan.scoring.constraints.base import TOLERANCE
+    from gaitplan.scoring.dynamics import body_model
+
+    opts = problem.options
+    robot = problem.robot
+    if opts.method not in FUSED_METHODS or opts.kinematics != "fast":
+        return None
+    if getattr(robot, "allow_closed_form", True) is False:
+        return None
+    cfs = [closed_form_leg(robot, name) for name in ("left", "right")]
+    if any(cf is None for cf in cfs):
+        return None
+    numbers = _kind_numbers()
+    kinds = _kinds()
+    judged, gcs = [], []
+    for con in problem.constraints:
+        kind = kinds.get(type(con))  # exact classes: a subclass may judge otherwise
+        if kind is None:
+            return None
+        default = type(con)()
+        if con.needs != default.needs or con.prunes != default.prunes:
+            return None
+        bounds = _limit_bounds(problem, kind)
+        if bounds is not None and not np.isfinite(bounds).any():
+            return None  # no joint has this limit: the numpy path says what it makes of it
+        j = _Judged(
+            con.name,
+            numbers[kind],
+            con.limit_for(problem),
+            con.scale(problem),
+            con.needs == "motion",
+        )
+        judged.append(j)
+        if kind in ("GEOMETRY", "WB_GEOMETRY"):
+            gcs.append(j)
+        elif con.prunes:
+            return None
+    if len(gcs) != 1 or not any(c.prunes for c in problem.constraints):
+        return None
+    bm = body_model(robot)
+    foot = problem.foot
+    eta = 0.0 if opts.method == "fixed" else foot.eta
+    shortest, longest = problem.leg_reach()
+    scal = np.array(
+        [
+            problem.step_width,
+            problem.clearance,
+            problem.dsp_ratio,
+            problem.gravity,
+            eta * foot.half_length,
+            eta * foot.half_width,
+            foot.azr_half_length,
+            foot.azr_half_width,
+            float(robot.mass),
+            bm.mass,
+            bm.upper_mass,
+            *bm.upper_com,
+            *bm.reference_com,
+            shortest,
+            longest,
+            gcs[0].limit,
+            TOLERANCE,
+            problem.bus.regeneration_efficiency,
+        ]
+    )
+    legf = np.zeros((2, 28))
+    pos = np.zeros((2, 6, 3))
+    rot = np.zeros((2, 6, 3, 3))
+    rot_eye = np.zeros((2, 6), dtype=bool)
+    axes = np.zeros((2, 6, 3))
+    ax_k = np.full((2, 6), -1, dtype=np.int64)
+    lcom = np.zeros((2, 6, 3))
+    lmass = np.zeros((2, 6))
+    linertia = np.zeros((2, 6, 3, 3))
+    cols = np.zeros((2, 6), dtype=np.int64)
+    for i, (name, cf) in enumerate(zip(("left", "right"), cfs, strict=True)):
+        leg, body = robot.legs[name], bm.legs[name]
+        legf[i, 0:3] = leg.ankle + robot.com_offset - leg.hip
+        legf[i, 3:6] = cf.hip
+        legf[i, 6:9] = cf.ankle
+        legf[i, 9:11] = cf.thigh, cf.shank
+        legf[i, 11:17] = cf.signs
+        legf[i, 17:20] = body.sole_pos
+        legf[i, 20:23] = leg.hip
+        legf[i, 23:26] = leg.ankle
+        legf[i, 26] = float(body.mass.sum())
+        pos[i], rot[i], axes[i] = body.pos, body.rot, body.axes
+        rot_eye[i] = [bool((r == np.eye(3)).all()) for r in body.rot]
+        for j, axis in enumerate(body.axes):
+            k = int(np.argmax(np.abs(axis)))
+            if abs(abs(axis[k]) - 1.0) < 1e-15:  # as dynamics._rotate
+                ax_k[i, j] = k
+        lcom[i], lmass[i], linertia[i] = body.com, body.mass, body.inertia
+        canonical = rot_eye[i].all() and (body.axes == cf.signs[:, None] * _CANONICAL_AXES).all()
+        legf[i, 27] = 1.0 if canonical else 0.0
+        cols[i] = [problem.joint_names.index(j) for j in leg.joint_names]
+    drive, lim = problem.drive, problem.joint_limits
+    jp = np.array(
+        [
+            drive.n,
+            drive.eta_g,
+            drive.J_m,
+            drive.tau_c,
+            drive.F_v,
+            drive.K_t,
+            drive.R_a,
+            drive.K_b,
+            lim.lower,
+            lim.upper,
+            lim.velocity,
+            lim.effort,
+            drive.omega_max,
+            drive.U_supply,
+            drive.I_peak,
+            drive.I_cont,
+        ],
+        dtype=float,
+    )
+    need = np.zeros(len(numbers), dtype=bool)
+    for j in judged:
+        need[j.kind] = True
+    arrays = (
+        scal,
+        legf,
+        pos,
+        rot,
+        rot_eye,
+        axes,
+        ax_k,
+        lcom,
+        lmass,
+        linertia,
+        cols,
+        jp,
+        need,
+        gcs[0].kind,
+    )
+    return PhysicalInputs(
+        arrays=arrays,
+        need=need,
+        gc=gcs[0],
+        constraints=tuple(judged),
+        regeneration=bool(opts.regeneration),
+        n_samples=int(opts.n_samples),
+    )
+
+
+def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
+    """The physical kernel's output (K, N_OUT), or None where the numpy path must run."""
+    kernel = _physical_kernel()
+    S = np.asarray(S, dtype=float)
+    z = np.asarray(z, dtype=float)
+    if S.ndim == 0:
+        S = S.reshape(1)
+    if z.ndim == 0:
+        z = z.reshape(1)
+    if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
+        return None
+    out = np.empty((S.shape[0], kernel.N_OUT))
+    args = (float(speed), S, z, *inputs.arrays, inputs.regeneration, inputs.n_samples, gc_only)
+    _call(kernel, "physical_compile_s", "physical", args, out)
+    if (out[:, kernel.STATUS] >= kernel.OUT_OF_RANGE).any():  # the numpy path raises
+        return None
+    return out
+
+
+def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> Scores | None:
+    """Problem.score of the physical model through its kernel (None: the numpy path runs)."""
+    from gaitplan.scoring.constraints.base import TOLERANCE
+    from gaitplan.scoring.results import Scores
+
+    out = _run_physical(inputs, speed, S, z, False)
+    if out is None:
+        return None
+    kr = _physical_kernel()
+    status = out[:, kr.STATUS]
+    motion = status == kr.OK
+    failed = status == kr.UNREACHABLE  # the legs reach (GC holds) but the placement fails
+    msr = out[:, kr.MSR].copy()
+    feasible = motion & np.isfinite(msr)
+    ok, worst, when, margin = {}, {}, {}, {}
+    for c in inputs.constraints:
+        w = out[:, kr.WORST + c.kind].copy()
+        t = out[:, kr.TIME + c.kind].copy()
+        good = w <= c.limit + TOLERANCE
+        m = (c.limit - w) / c.scale
+        if c.motion:
+            good |= ~motion
+        elif c is inputs.gc:
+            good &= ~failed
+            m = np.where(failed, np.minimum(m, 0.0), m)
+        ok[c.name], worst[c.name], when[c.name], margin[c.name] = good, w, t, m
+        feasible &= good
+    return Scores(
+        step_length=np.array(S, dtype=float).reshape(-1),
+        com_height=np.array(z, dtype=float).reshape(-1),
+        msr=msr,
+        energy=out[:, kr.ENERGY].copy(),
+        feasible=feasible,
+        ok=ok,
+        worst=worst,
+        time=when,
+        margin=margin,
+    )

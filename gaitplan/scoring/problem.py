@@ -470,7 +470,12 @@ class Problem:
             )
         for c in self.constraints:
             if c.needs == "motion":
-                r = c.evaluate(motion)
+                if motion.has_motion.any():
+                    r = c.evaluate(motion)
+                else:  # no candidate has a motion (nor a whole body) to judge
+                    nan = np.full(k, np.nan)
+                    r = ConstraintResult(c.name, np.ones(k, dtype=bool), nan, nan,
+                                         c.limit_for(self), nan)  # fmt: skip
                 none = ~motion.has_motion  # not judged: there is no motion
                 results[c.name] = replace(
                     r,

@@ -1,0 +1,1296 @@
+"""The physical model's scorer fused into one compiled pass per candidate (numba).
+
+docs/model.md, "Speed" and "Physical model". For each of K candidates (S, z_c)
+at one speed, one loop does what the numpy pipeline of
+:class:`~gaitplan.scoring.problem.Problem` does under ``model="physical"``
+(gaitplan/scoring/dynamics.py ``whole_body_dynamics``, gaitplan/scoring/drive.py,
+the constraints of ``physical_constraints``), with the same formulas:
+
+1. the pattern, its sample grid, the swing foot and the support share: the
+   paper kernel's helpers (:mod:`gaitplan.kernels.paper`);
+2. GC, before any IK: the analytic reach (massless legs, ``Geometry``) or the
+   legs' extension at the samples with the trunk placed by the reference
+   posture's whole-body COM (``WholeBodyGeometry``); a candidate that fails it
+   has no motion;
+3. per sample, the trunk placed so that the whole-body COM is the planned one:
+   Newton on the three trunk coordinates with A = dc/dp_t, both legs by the
+   closed-form IK to their soles (robot/kinematics.py), warm-started from the
+   previous sample's trunk offset, converged to 1e-11 m;
+4. qd and qdd from the sole and COM constraints (6x6 LU of each sole Jacobian,
+   A v_t and A a_t), the chain rates, the links' inertial wrenches, the total
+   ground wrench, its split by the share, the multibody ZMP and each joint's
+   torque tau_j = w_j . (moments of the links below j and of the ground wrench
+   about p_j), all on fixed scratch arrays (no allocation per sample);
+5. the drive model per joint (current, voltage, power), the bus's supply power
+   and its trapezoidal integral, the RMS currents; then every constraint's worst
+   value and time (each computed only where the problem has it).
+
+Joint quantities are indexed by the problem's joint columns (``cols``). The
+numpy pipeline stays the reference (tests/test_fused_physical.py checks this
+kernel against it and against the per-sample Pinocchio path); it converges the
+placement to 1e-11 m over the whole batch, this kernel per sample, so the two
+agree to round-off of that tolerance (1e-10 relative), not bit for bit.
+
+The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`: numba's disk
+cache of this module does not see edits to that one (clear ``__pycache__`` after
+changing it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from gaitplan.kernels import paper
+
+#: Status codes of a candidate.
+OK, PRUNED, UNREACHABLE, OUT_OF_RANGE, INVALID = 0, 1, 2, 3, 4
+#: Constraint kinds the kernel computes (index into the worst and time columns).
+(
+    GEOMETRY,
+    WB_GEOMETRY,
+    ZMP,
+    MB_ZMP,
+    FRICTION,
+    CONTACT_FRICTION,
+    YAW,
+    CONTACT_YAW,
+    JOINT_POSITION,
+    JOINT_VELOCITY,
+    JOINT_EFFORT,
+    MOTOR_SPEED,
+    VOLTAGE,
+    CURRENT,
+    RMS_CURRENT,
+) = range(15)
+N_KIND = 15
+#: Output columns: worst (N_KIND), time (N_KIND), energy, status, MSR.
+WORST, TIME = 0, N_KIND
+ENERGY, STATUS, MSR = 2 * N_KIND, 2 * N_KIND + 1, 2 * N_KIND + 2
+N_OUT = 2 * N_KIND + 3
+
+#: Indices of the scalars (``scal``).
+(
+    S_W,
+    S_C,
+    S_DSP,
+    S_G,
+    S_EA,
+    S_EB,
+    S_HX,
+    S_HY,
+    S_MASS,
+    S_BODY_MASS,
+    S_UPPER_MASS,
+    S_UPPER_COM,  # 3
+) = (*range(11), 11)
+S_REF_COM = 14  # 3
+S_GC_LO, S_GC_HI, S_GC_LIMIT, S_TOL, S_EPS = 17, 18, 19, 20, 21
+N_SCAL = 22
+#: Indices of a leg's geometry (``legf``, one row per leg).
+L_GC_OFF = 0  # 3: ankle + com_offset - hip (joint origins), the analytic reach
+L_CF_HIP = 3  # 3: where the hip axes meet, trunk frame
+L_CF_ANKLE = 6  # 3: where the ankle axes meet, sole frame
+L_L1, L_L2 = 9, 10
+L_SIGNS = 11  # 6
+L_SOLE = 17  # 3: sole centre in the last joint's frame
+L_HIP = 20  # 3: the hip joint origin (leg.hip), trunk frame
+L_ANKLE = 23  # 3: leg.ankle, sole frame
+L_MASS = 26  # the leg's mass
+L_CANONICAL = 27  # 1: the chain of _fk_canonical
+N_LEGF = 28
+#: Per-joint parameters (``jp``, one row each, columns in joint order).
+(
+    J_N,
+    J_ETA,
+    J_JM,
+    J_TC,
+    J_FV,
+    J_KT,
+    J_RA,
+    J_KB,
+    J_LOWER,
+    J_UPPER,
+    J_VEL,
+    J_EFFORT,
+    J_OMEGA,
+    J_U,
+    J_IPEAK,
+    J_ICONT,
+) = range(16)
+N_JP = 16
+
+_COM_TOL = 1e-11  # [m], the placement's convergence (numpy: 0.01 COM_TOLERANCE)
+_COM_MAX_ITER = 30
+_QD_TOL = 1e-9  # [rad/s], drive.QD_TOLERANCE
+_N_BRACKET = 24
+
+
+_N_SEG = paper._N_SEG
+_N_BOUND = paper._N_BOUND
+
+
+# The paper kernel's helpers are inline="always" (numba inlines their IR at every call
+# site, which multiplies the compile time of a large caller): here each is compiled once,
+# as a function of its own, and called.
+@nb.njit(cache=True, error_model="numpy")
+def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
+    return paper._setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _state(tab, om, t, seg, out):
+    paper._state(tab, om, t, seg, out)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _swing(S, C, t_ss, t, phase, out):
+    paper._swing(S, C, t_ss, t, phase, out)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _grid(bnd, n, t, seg):
+    paper._grid(bnd, n, t, seg)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
+    paper._reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _phase(seg):
+    return paper._phase(seg)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _zmp_distance(p, q, ph, S, W, hx, hy):
+    """Signed distance of the ZMP (p, q) outside its region in phase ph (model/azr.py)."""
+    if ph == 1:
+        return paper._box_sdf(p, q - 0.5 * W, hx, hy)
+    return paper._hull_sdf(-p if ph == 2 else p, q, S, W, hx, hy)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _better(worst, when, v, t):
+    """(worst, time) after a sample of value v at t: np.argmax's first maximum, NaN first."""
+    if math.isnan(worst):
+        return worst, when
+    if math.isnan(v) or v > worst:
+        return v, t
+    return worst, when
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _ik(d0, d1, d2, L1, L2, signs, sc, H):
+    """Closed-form IK (robot/kinematics.py) of d = ankle - hip: sin and cos of the canonical
+    angles theta_1..6 into sc[0], sc[1], (X, Y, c4, d) into sc[2], and H (6, 3), the joint
+    speeds per unit ankle velocity relative to the hip (= J^-1[:, :3] of the sole
+    Jacobian; the time derivative of the closed form). False where |cos theta_4| > 1."""
+    r2 = d1 * d1 + d2 * d2
+    r = math.sqrt(r2)
+    D2 = d0 * d0 + r2
+    l12 = L1 * L2
+    c4 = (D2 - (L1 * L1 + L2 * L2)) * (1.0 / (2.0 * l12))
+    if not abs(c4) <= 1.0:
+        return False
+    s4 = math.sqrt(1.0 - c4 * c4)
+    ir = 1.0 / r
+    c2 = -(d2 * ir)
+    s2 = d1 * ir
+    k1 = c4 * L2 + L1
+    k2 = s4 * L2
+    Y = -(d0 * k1 + r * k2)
+    X = r * k1 - d0 * k2
+    iD2 = 1.0 / D2
+    s3 = Y * iD2
+    c3 = X * iD2
+    sc[0, 0] = 0.0
+    sc[1, 0] = 1.0
+    sc[0, 1] = s2
+    sc[1, 1] = c2
+    sc[0, 2] = s3
+    sc[1, 2] = c3
+    sc[0, 3] = s4
+    sc[1, 3] = c4
+    sc[0, 4] = -(s3 * c4 + c3 * s4)
+    sc[1, 4] = c3 * c4 - s3 * s4
+    sc[0, 5] = -s2
+    sc[1, 5] = c2
+    sc[2, 0] = X
+    sc[2, 1] = Y
+    sc[2, 2] = c4
+    sc[2, 3] = d0
+    sc[2, 4] = d1
+    sc[2, 5] = d2
+    # theta2' = (d1 v2 - d2 v1) / r2; theta4' = -(d . v) / (L1 L2 s4);
+    # theta3' = (d0 r' - r v0 - N theta4') / D2 with r' = (d1 v1 + d2 v2) / r, N = L2^2 + L1 L2 c4
+    h4 = -1.0 / (l12 * s4)
+    N = L2 * L2 + l12 * c4
+    H[0, 0] = H[0, 1] = H[0, 2] = 0.0
+    H[1, 0] = 0.0
+    H[1, 1] = -d2 / r2
+    H[1, 2] = d1 / r2
+    H[3, 0] = h4 * d0
+    H[3, 1] = h4 * d1
+    H[3, 2] = h4 * d2
+    H[2, 0] = (-r - N * H[3, 0]) * iD2
+    H[2, 1] = (d0 * d1 * ir - N * H[3, 1]) * iD2
+    H[2, 2] = (d0 * d2 * ir - N * H[3, 2]) * iD2
+    for a in range(3):
+        H[4, a] = -(H[2, a] + H[3, a])
+        H[5, a] = -H[1, a]
+    for j in range(1, 6):
+        if signs[j] < 0.0:
+            for a in range(3):
+                H[j, a] = -H[j, a]
+    return True
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
+    """Joint accelerations (6,) of the closed form for the ankle's velocity v and
+    acceleration a relative to the hip (dynamics.closed_form_qdd), d from sc[2, 3:]."""
+    dx = sc[2, 3]
+    dy = sc[2, 4]
+    dz = sc[2, 5]
+    r2 = dy * dy + dz * dz
+    r = math.sqrt(r2)
+    D2 = r2 + dx * dx
+    l12 = L1 * L2
+    c4 = (D2 - L1 * L1 - L2 * L2) / (2.0 * l12)
+    s4 = math.sqrt(1.0 - c4 * c4)
+    th2d = (dy * v2 - dz * v1) / r2
+    rd = (dy * v1 + dz * v2) / r
+    th2dd = (dy * a2 - dz * a1) / r2 - 2.0 * th2d * rd / r
+    rdd = (v1 * v1 + v2 * v2 + dy * a1 + dz * a2 - rd * rd) / r
+    D2d = 2.0 * (dx * v0 + r * rd)
+    c4d = D2d / (2.0 * l12)
+    c4dd = (v0 * v0 + v1 * v1 + v2 * v2 + dx * a0 + dy * a1 + dz * a2) / l12
+    th4d = -c4d / s4
+    th4dd = -(c4dd + c4 * th4d * th4d) / s4
+    psid = (dx * rd - r * v0) / D2
+    psidd = (dx * rdd - r * a0) / D2 - psid * D2d / D2
+    N = L2 * L2 + l12 * c4
+    phid = N * th4d / D2
+    phidd = (l12 * c4d * th4d + N * th4dd) / D2 - phid * D2d / D2
+    th3dd = psidd - phidd
+    qdd[0] = 0.0
+    qdd[1] = signs[1] * th2dd
+    qdd[2] = signs[2] * th3dd
+    qdd[3] = signs[3] * th4dd
+    qdd[4] = signs[4] * -(th3dd + th4dd)
+    qdd[5] = signs[5] * -th2dd
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk):
+    """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
+    axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
+    = 0 = theta_2 + theta_6 the links' frames are I, Rx(t2), Rx(t2) Ry(t3),
+    Rx(t2) Ry(t3 + t4), Rx(t2), I."""
+    s2 = sc[0, 1]
+    c2 = sc[1, 1]
+    s3 = sc[0, 2]
+    c3 = sc[1, 2]
+    s4 = sc[0, 3]
+    c4 = sc[1, 3]
+    s34 = s3 * c4 + c3 * s4
+    c34 = c3 * c4 - s3 * s4
+    for i in range(6):
+        for a in range(3):
+            for b in range(3):
+                R[i, a, b] = 0.0
+    for i in (0, 5):
+        R[i, 0, 0] = R[i, 1, 1] = R[i, 2, 2] = 1.0
+    for i in (1, 4):
+        R[i, 0, 0] = 1.0
+        R[i, 1, 1] = c2
+        R[i, 1, 2] = -s2
+        R[i, 2, 1] = s2
+        R[i, 2, 2] = c2
+    for i in (2, 3):
+        sb = s3 if i == 2 else s34
+        cb = c3 if i == 2 else c34
+        R[i, 0, 0] = cb
+        R[i, 0, 2] = sb
+        R[i, 1, 0] = s2 * sb
+        R[i, 1, 1] = c2
+        R[i, 1, 2] = -s2 * cb
+        R[i, 2, 0] = -c2 * sb
+        R[i, 2, 1] = s2
+        R[i, 2, 2] = c2 * cb
+    for a in range(3):
+        p[0, a] = pos[leg, 0, a]
+    for i in range(1, 6):
+        for a in range(3):
+            p[i, a] = (
+                p[i - 1, a]
+                + R[i - 1, a, 0] * pos[leg, i, 0]
+                + R[i - 1, a, 1] * pos[leg, i, 1]
+                + R[i - 1, a, 2] * pos[leg, i, 2]
+            )
+    for i in range(6):
+        k = 2 if i == 0 else (0 if i == 1 or i == 5 else 1)  # z, x, y, y, y, x
+        for a in range(3):
+            w[i, a] = signs[i] * R[i, a, k]
+            c[i, a] = (
+                p[i, a]
+                + R[i, a, 0] * com[leg, i, 0]
+                + R[i, a, 1] * com[leg, i, 1]
+                + R[i, a, 2] * com[leg, i, 2]
+            )
+    for a in range(3):
+        s_fk[a] = p[5, a] + sole[a]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_fk):
+    """Chain pose (dynamics._chain_pose) of one leg from sc: link frames R (6, 3, 3), joint
+    origins p, axes w, link COMs c (6, 3), sole s_fk (3,) (world axes, trunk origin)."""
+    for i in range(6):
+        if i == 0:
+            for a in range(3):
+                p[0, a] = pos[leg, 0, a]
+                for b in range(3):
+                    R[0, a, b] = rot[leg, 0, a, b]
+        else:
+            for a in range(3):
+                p[i, a] = (
+                    p[i - 1, a]
+                    + R[i - 1, a, 0] * pos[leg, i, 0]
+                    + R[i - 1, a, 1] * pos[leg, i, 1]
+                    + R[i - 1, a, 2] * pos[leg, i, 2]
+                )
+            if rot_eye[leg, i]:
+                for a in range(3):
+                    for b in range(3):
+                        R[i, a, b] = R[i - 1, a, b]
+            else:
+                for a in range(3):
+                    for b in range(3):
+                        R[i, a, b] = (
+                            R[i - 1, a, 0] * rot[leg, i, 0, b]
+                            + R[i - 1, a, 1] * rot[leg, i, 1, b]
+                            + R[i - 1, a, 2] * rot[leg, i, 2, b]
+                        )
+        s = signs[i] * sc[0, i]  # sin q_i, q_i = sign theta_i
+        co = sc[1, i]
+        k = ax_k[leg, i]
+        if k >= 0:  # axis along +-e_k: rotate two columns (dynamics._rotate)
+            ii = (k + 1) % 3
+            jj = (k + 2) % 3
+            if axes[leg, i, k] < 0.0:
+                s = -s
+            for a in range(3):
+                ri = R[i, a, ii]
+                rj = R[i, a, jj]
+                R[i, a, ii] = co * ri + s * rj
+                R[i, a, jj] = co * rj - s * ri
+        else:  # Rodrigues: R (I + s K + (1 - c) K^2)
+            x = axes[leg, i, 0]
+            y = axes[leg, i, 1]
+            z = axes[leg, i, 2]
+            K = ((0.0, -z, y), (z, 0.0, -x), (-y, x, 0.0))
+            for a in range(3):
+                r0 = R[i, a, 0]
+                r1 = R[i, a, 1]
+                r2 = R[i, a, 2]
+                for b in range(3):
+                    rk = r0 * K[0][b] + r1 * K[1][b] + r2 * K[2][b]
+                    rkk = (
+                        r0 * (K[0][0] * K[0][b] + K[0][1] * K[1][b] + K[0][2] * K[2][b])
+                        + r1 * (K[1][0] * K[0][b] + K[1][1] * K[1][b] + K[1][2] * K[2][b])
+                        + r2 * (K[2][0] * K[0][b] + K[2][1] * K[1][b] + K[2][2] * K[2][b])
+                    )
+                    base = r0 if b == 0 else (r1 if b == 1 else r2)
+                    R[i, a, b] = base + s * rk + (1.0 - co) * rkk
+        for a in range(3):
+            w[i, a] = (
+                R[i, a, 0] * axes[leg, i, 0]
+                + R[i, a, 1] * axes[leg, i, 1]
+                + R[i, a, 2] * axes[leg, i, 2]
+            )
+            c[i, a] = (
+                p[i, a]
+                + R[i, a, 0] * com[leg, i, 0]
+                + R[i, a, 1] * com[leg, i, 1]
+                + R[i, a, 2] * com[leg, i, 2]
+            )
+    for a in range(3):
+        s_fk[a] = p[5, a] + R[5, a, 0] * sole[0] + R[5, a, 1] * sole[1] + R[5, a, 2] * sole[2]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
+    """The chain pose of leg ``leg`` from its IK (sc[leg]) into R .. SF[leg]."""
+    sole = legf[leg, L_SOLE : L_SOLE + 3]
+    signs = legf[leg, L_SIGNS : L_SIGNS + 6]
+    if legf[leg, L_CANONICAL] > 0.0:
+        _fk_canonical(
+            leg, pos, lcom, sole, sc[leg], signs, R[leg], P[leg], Wx[leg], Cx[leg], SF[leg]
+        )
+    else:
+        _fk(
+            leg,
+            pos,
+            rot,
+            rot_eye,
+            axes,
+            ax_k,
+            lcom,
+            sole,
+            sc[leg],
+            signs,
+            R[leg],
+            P[leg],
+            Wx[leg],
+            Cx[leg],
+            SF[leg],
+        )
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _solve3(A, b0, b1, b2):
+    """x with A x = b, A (3, 3) (Cramer's rule, as dynamics._solve3)."""
+    c00, c01, c02 = _cross(A[0, 1], A[1, 1], A[2, 1], A[0, 2], A[1, 2], A[2, 2])
+    c10, c11, c12 = _cross(A[0, 2], A[1, 2], A[2, 2], A[0, 0], A[1, 0], A[2, 0])
+    c20, c21, c22 = _cross(A[0, 0], A[1, 0], A[2, 0], A[0, 1], A[1, 1], A[2, 1])
+    det = A[0, 0] * c00 + A[1, 0] * c01 + A[2, 0] * c02
+    return (
+        (c00 * b0 + c01 * b1 + c02 * b2) / det,
+        (c10 * b0 + c11 * b1 + c12 * b2) / det,
+        (c20 * b0 + c21 * b1 + c22 * b2) / det,
+    )
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _gain(leg, p, w, c, lmass, body_mass, G):
+    """The COM gain G (3, 6) of one leg: column j = w_j x (sum_{b >= j} m_b (c_b - p_j)) / m."""
+    bx = 0.0
+    by = 0.0
+    bz = 0.0
+    mb = 0.0
+    for j in range(5, -1, -1):
+        m = lmass[leg, j]
+        bx += m * c[j, 0]
+        by += m * c[j, 1]
+        bz += m * c[j, 2]
+        mb += m
+        lx = bx - mb * p[j, 0]
+        ly = by - mb * p[j, 1]
+        lz = bz - mb * p[j, 2]
+        g0, g1, g2 = _cross(w[j, 0], w[j, 1], w[j, 2], lx, ly, lz)
+        G[0, j] = g0 / body_mass
+        G[1, j] = g1 / body_mass
+        G[2, j] = g2 / body_mass
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
+    """Chain rates (dynamics._chain_rates): link angular velocity, acceleration, COM
+    acceleration (6, 3); the sole's linear and angular acceleration into acc_s (6,)."""
+    om0 = om1 = om2 = 0.0
+    al0 = al1 = al2 = 0.0
+    ap0 = at0
+    ap1 = at1
+    ap2 = at2
+    for i in range(6):
+        if i:
+            d0 = p[i, 0] - p[i - 1, 0]
+            d1 = p[i, 1] - p[i - 1, 1]
+            d2 = p[i, 2] - p[i - 1, 2]
+            x0, x1, x2 = _cross(al0, al1, al2, d0, d1, d2)
+            y0, y1, y2 = _cross(om0, om1, om2, d0, d1, d2)
+            z0, z1, z2 = _cross(om0, om1, om2, y0, y1, y2)
+            ap0 += x0 + z0
+            ap1 += x1 + z1
+            ap2 += x2 + z2
+        wq0 = w[i, 0] * qd[i]
+        wq1 = w[i, 1] * qd[i]
+        wq2 = w[i, 2] * qd[i]
+        x0, x1, x2 = _cross(om0, om1, om2, wq0, wq1, wq2)
+        al0 += w[i, 0] * qdd[i] + x0
+        al1 += w[i, 1] * qdd[i] + x1
+        al2 += w[i, 2] * qdd[i] + x2
+        om0 += wq0
+        om1 += wq1
+        om2 += wq2
+        r0 = c[i, 0] - p[i, 0]
+        r1 = c[i, 1] - p[i, 1]
+        r2 = c[i, 2] - p[i, 2]
+        x0, x1, x2 = _cross(al0, al1, al2, r0, r1, r2)
+        y0, y1, y2 = _cross(om0, om1, om2, r0, r1, r2)
+        z0, z1, z2 = _cross(om0, om1, om2, y0, y1, y2)
+        accc[i, 0] = ap0 + x0 + z0
+        accc[i, 1] = ap1 + x1 + z1
+        accc[i, 2] = ap2 + x2 + z2
+        omega[i, 0] = om0
+        omega[i, 1] = om1
+        omega[i, 2] = om2
+        alpha[i, 0] = al0
+        alpha[i, 1] = al1
+        alpha[i, 2] = al2
+    r0 = s_fk[0] - p[5, 0]
+    r1 = s_fk[1] - p[5, 1]
+    r2 = s_fk[2] - p[5, 2]
+    x0, x1, x2 = _cross(al0, al1, al2, r0, r1, r2)
+    y0, y1, y2 = _cross(om0, om1, om2, r0, r1, r2)
+    z0, z1, z2 = _cross(om0, om1, om2, y0, y1, y2)
+    acc_s[0] = ap0 + x0 + z0
+    acc_s[1] = ap1 + x1 + z1
+    acc_s[2] = ap2 + x2 + z2
+    acc_s[3] = al0
+    acc_s[4] = al1
+    acc_s[5] = al2
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _place(
+    scal,
+    legf,
+    pos,
+    rot,
+    rot_eye,
+    axes,
+    ax_k,
+    lcom,
+    lmass,
+    c_plan,
+    soles,
+    pt,
+    sc,
+    R,
+    P,
+    Wx,
+    Cx,
+    SF,
+    H,
+    G,
+    A,
+):
+    """Newton on the trunk origin pt (3,) (warm value in, placed value out) so that the
+    whole-body COM is c_plan; on return sc, H, the chain poses (R, P, Wx, Cx, SF), G and
+    A = I - sum G H are those of the placed pose. False when a leg cannot reach or Newton
+    does not converge."""
+    mass = scal[S_BODY_MASS]
+    mu = scal[S_UPPER_MASS]
+    for it in range(_COM_MAX_ITER + 1):
+        cx = mu * scal[S_UPPER_COM] + mass * pt[0]
+        cy = mu * scal[S_UPPER_COM + 1] + mass * pt[1]
+        cz = mu * scal[S_UPPER_COM + 2] + mass * pt[2]
+        for leg in range(2):
+            d0 = soles[leg, 0] + legf[leg, L_CF_ANKLE] - (pt[0] + legf[leg, L_CF_HIP])
+            d1 = soles[leg, 1] + legf[leg, L_CF_ANKLE + 1] - (pt[1] + legf[leg, L_CF_HIP + 1])
+            d2 = soles[leg, 2] + legf[leg, L_CF_ANKLE + 2] - (pt[2] + legf[leg, L_CF_HIP + 2])
+            signs = legf[leg, L_SIGNS : L_SIGNS + 6]
+            if not _ik(d0, d1, d2, legf[leg, L_L1], legf[leg, L_L2], signs, sc[leg], H[leg]):
+                return False
+            if legf[leg, L_MASS] > 0.0:  # a massless leg's pose does not move the COM
+                _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF)
+                for b in range(6):
+                    m = lmass[leg, b]
+                    cx += m * Cx[leg, b, 0]
+                    cy += m * Cx[leg, b, 1]
+                    cz += m * Cx[leg, b, 2]
+        r0 = c_plan[0] - cx / mass
+        r1 = c_plan[1] - cy / mass
+        r2 = c_plan[2] - cz / mass
+        worst = max(abs(r0), abs(r1), abs(r2))
+        for a in range(3):
+            for b in range(3):
+                A[a, b] = 1.0 if a == b else 0.0
+        for leg in range(2):
+            if legf[leg, L_MASS] > 0.0:
+                _gain(leg, P[leg], Wx[leg], Cx[leg], lmass, mass, G[leg])
+                for a in range(3):
+                    for b in range(3):
+                        v = A[a, b]
+                        for j in range(6):
+                            v -= G[leg, a, j] * H[leg, j, b]
+                        A[a, b] = v
+            else:
+                for a in range(3):
+                    for j in range(6):
+                        G[leg, a, j] = 0.0
+        if worst <= _COM_TOL:
+            for leg in range(2):  # massless legs: their pose, for the torques
+                if not legf[leg, L_MASS] > 0.0:
+                    _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF)
+            return True
+        if it == _COM_MAX_ITER or not math.isfinite(worst):
+            return False
+        u0, u1, u2 = _solve3(A, r0, r1, r2)
+        pt[0] += u0
+        pt[1] += u1
+        pt[2] += u2
+    return False
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _dynamics(
+    scal,
+    legf,
+    lmass,
+    linertia,
+    st,
+    ph,
+    s,
+    inv,
+    c_plan,
+    soles,
+    vs,
+    acs,
+    pt,
+    sc,
+    R,
+    P,
+    Wx,
+    Cx,
+    SF,
+    H,
+    G,
+    A,
+    qd,
+    qdd,
+    omega,
+    alpha,
+    accc,
+    acc_s,
+    fb,
+    mom,
+    wrench,
+    tau,
+):
+    """Motion, wrenches and torques of one sample at the placed pose (module docstring, 4):
+    qd, qdd, tau (2, 6) and the soles' ground wrenches (2, 6); returns the total ground
+    force and its moment about the world origin."""
+    body_mass = scal[S_BODY_MASS]
+    upper_mass = scal[S_UPPER_MASS]
+    grav = scal[S_G]
+    # Velocities: A v_t = c_dot - sum G H v_sole; qd = H (v_sole - v_t).
+    b0 = st[2]
+    b1 = st[3]
+    b2 = 0.0
+    for leg in range(2):
+        for j in range(6):
+            hv = H[leg, j, 0] * vs[leg, 0] + H[leg, j, 1] * vs[leg, 1] + H[leg, j, 2] * vs[leg, 2]
+            b0 -= G[leg, 0, j] * hv
+            b1 -= G[leg, 1, j] * hv
+            b2 -= G[leg, 2, j] * hv
+    vt0, vt1, vt2 = _solve3(A, b0, b1, b2)
+    for leg in range(2):
+        u0 = vs[leg, 0] - vt0
+        u1 = vs[leg, 1] - vt1
+        u2 = vs[leg, 2] - vt2
+        for j in range(6):
+            qd[leg, j] = H[leg, j, 0] * u0 + H[leg, j, 1] * u1 + H[leg, j, 2] * u2
+    # Accelerations: qdd1, the closed form's with the trunk not accelerating; then
+    # A a_t = c_dd - (the legs' COM acceleration at qdd1) and qdd = qdd1 - H a_t.
+    b0 = st[4]
+    b1 = st[5]
+    b2 = 0.0
+    for leg in range(2):
+        _qdd_closed(
+            sc[leg],
+            vs[leg, 0] - vt0,
+            vs[leg, 1] - vt1,
+            vs[leg, 2] - vt2,
+            acs[leg, 0],
+            acs[leg, 1],
+            acs[leg, 2],
+            legf[leg, L_L1],
+            legf[leg, L_L2],
+            legf[leg, L_SIGNS : L_SIGNS + 6],
+            qdd[leg],
+        )
+        if legf[leg, L_MASS] > 0.0:
+            _rates(
+                P[leg],
+                Wx[leg],
+                Cx[leg],
+                SF[leg],
+                qd[leg],
+                qdd[leg],
+                0.0,
+                0.0,
+                0.0,
+                omega,
+                alpha,
+                accc,
+                acc_s,
+            )
+            for bb in range(6):
+                m = lmass[leg, bb] / body_mass
+                b0 -= m * accc[bb, 0]
+                b1 -= m * accc[bb, 1]
+                b2 -= m * accc[bb, 2]
+    at0, at1, at2 = _solve3(A, b0, b1, b2)
+    for leg in range(2):
+        for j in range(6):
+            qdd[leg, j] -= H[leg, j, 0] * at0 + H[leg, j, 1] * at1 + H[leg, j, 2] * at2
+    # Inertial wrenches, the total ground wrench about the world origin, its split.
+    fu0 = upper_mass * at0
+    fu1 = upper_mass * at1
+    fu2 = upper_mass * (at2 + grav)
+    F0 = fu0
+    F1 = fu1
+    F2 = fu2
+    M0, M1, M2 = _cross(
+        pt[0] + scal[S_UPPER_COM],
+        pt[1] + scal[S_UPPER_COM + 1],
+        pt[2] + scal[S_UPPER_COM + 2],
+        fu0,
+        fu1,
+        fu2,
+    )
+    for leg in range(2):
+        if not legf[leg, L_MASS] > 0.0:
+            continue
+        _rates(
+            P[leg],
+            Wx[leg],
+            Cx[leg],
+            SF[leg],
+            qd[leg],
+            qdd[leg],
+            at0,
+            at1,
+            at2,
+            omega,
+            alpha,
+            accc,
+            acc_s,
+        )
+        for bb in range(6):
+            m = lmass[leg, bb]
+            f0 = m * accc[bb, 0]
+            f1 = m * accc[bb, 1]
+            f2 = m * (accc[bb, 2] + grav)
+            Rb = R[leg, bb]
+            # omega and alpha in the link frame, n = I al + om x I om, back to world
+            o0 = Rb[0, 0] * omega[bb, 0] + Rb[1, 0] * omega[bb, 1] + Rb[2, 0] * omega[bb, 2]
+            o1 = Rb[0, 1] * omega[bb, 0] + Rb[1, 1] * omega[bb, 1] + Rb[2, 1] * omega[bb, 2]
+            o2 = Rb[0, 2] * omega[bb, 0] + Rb[1, 2] * omega[bb, 1] + Rb[2, 2] * omega[bb, 2]
+            l0 = Rb[0, 0] * alpha[bb, 0] + Rb[1, 0] * alpha[bb, 1] + Rb[2, 0] * alpha[bb, 2]
+            l1 = Rb[0, 1] * alpha[bb, 0] + Rb[1, 1] * alpha[bb, 1] + Rb[2, 1] * alpha[bb, 2]
+            l2 = Rb[0, 2] * alpha[bb, 0] + Rb[1, 2] * alpha[bb, 1] + Rb[2, 2] * alpha[bb, 2]
+            In = linertia[leg, bb]
+            io0 = In[0, 0] * o0 + In[0, 1] * o1 + In[0, 2] * o2
+            io1 = In[1, 0] * o0 + In[1, 1] * o1 + In[1, 2] * o2
+            io2 = In[2, 0] * o0 + In[2, 1] * o1 + In[2, 2] * o2
+            x0, x1, x2 = _cross(o0, o1, o2, io0, io1, io2)
+            n0 = In[0, 0] * l0 + In[0, 1] * l1 + In[0, 2] * l2 + x0
+            n1 = In[1, 0] * l0 + In[1, 1] * l1 + In[1, 2] * l2 + x1
+            n2 = In[2, 0] * l0 + In[2, 1] * l1 + In[2, 2] * l2 + x2
+            y0, y1, y2 = _cross(
+                Cx[leg, bb, 0] + pt[0], Cx[leg, bb, 1] + pt[1], Cx[leg, bb, 2] + pt[2], f0, f1, f2
+            )
+            fb[leg, bb, 0] = f0
+            fb[leg, bb, 1] = f1
+            fb[leg, bb, 2] = f2
+            mom[leg, bb, 0] = y0 + Rb[0, 0] * n0 + Rb[0, 1] * n1 + Rb[0, 2] * n2
+            mom[leg, bb, 1] = y1 + Rb[1, 0] * n0 + Rb[1, 1] * n1 + Rb[1, 2] * n2
+            mom[leg, bb, 2] = y2 + Rb[2, 0] * n0 + Rb[2, 1] * n1 + Rb[2, 2] * n2
+            F0 += f0
+            F1 += f1
+            F2 += f2
+            M0 += mom[leg, bb, 0]
+            M1 += mom[leg, bb, 1]
+            M2 += mom[leg, bb, 2]
+    x0, x1, x2 = _cross(c_plan[0], c_plan[1], c_plan[2], F0, F1, F2)
+    nc0 = M0 - x0
+    nc1 = M1 - x1
+    nc2 = M2 - x2
+    share = 1.0
+    if ph == 0:
+        share = 0.5 + (st[0] + 0.5 * s) * inv
+    elif ph == 2:
+        share = 0.5 + (0.5 * s - st[0]) * inv
+    for leg in range(2):
+        sh = share if leg == 0 else 1.0 - share
+        fg0 = sh * F0
+        fg1 = sh * F1
+        fg2 = sh * F2
+        x0, x1, x2 = _cross(
+            c_plan[0] - soles[leg, 0],
+            c_plan[1] - soles[leg, 1],
+            c_plan[2] - soles[leg, 2],
+            fg0,
+            fg1,
+            fg2,
+        )
+        ng0 = sh * nc0 + x0
+        ng1 = sh * nc1 + x1
+        ng2 = sh * nc2 + x2
+        wrench[leg, 0] = fg0
+        wrench[leg, 1] = fg1
+        wrench[leg, 2] = fg2
+        wrench[leg, 3] = ng0
+        wrench[leg, 4] = ng1
+        wrench[leg, 5] = ng2
+        y0, y1, y2 = _cross(soles[leg, 0], soles[leg, 1], soles[leg, 2], fg0, fg1, fg2)
+        gr0 = y0 + ng0
+        gr1 = y1 + ng1
+        gr2 = y2 + ng2
+        Fj0 = Fj1 = Fj2 = 0.0
+        Nj0 = Nj1 = Nj2 = 0.0
+        massive = legf[leg, L_MASS] > 0.0
+        for j in range(5, -1, -1):
+            if massive:
+                Fj0 += fb[leg, j, 0]
+                Fj1 += fb[leg, j, 1]
+                Fj2 += fb[leg, j, 2]
+                Nj0 += mom[leg, j, 0]
+                Nj1 += mom[leg, j, 1]
+                Nj2 += mom[leg, j, 2]
+            x0, x1, x2 = _cross(
+                P[leg, j, 0] + pt[0],
+                P[leg, j, 1] + pt[1],
+                P[leg, j, 2] + pt[2],
+                Fj0 - fg0,
+                Fj1 - fg1,
+                Fj2 - fg2,
+            )
+            tau[leg, j] = (
+                Wx[leg, j, 0] * (Nj0 - gr0 - x0)
+                + Wx[leg, j, 1] * (Nj1 - gr1 - x1)
+                + Wx[leg, j, 2] * (Nj2 - gr2 - x2)
+            )
+    return F0, F1, F2, M0, M1, M2
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _drives(cols, jp, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
+    """The drive model of every joint at one sample (drive.drive_state): the limits'
+    utilisations into util (6, JOINT_POSITION .. CURRENT order), the squared currents'
+    integral into isq; returns the bus power and the sum of the positive joint powers."""
+    # Drives, bus power and the limits' utilisations.
+    u_pos = u_vel = u_eff = u_om = u_u = u_i = -np.inf
+    p_bus = 0.0
+    p_clip = 0.0
+    for leg in range(2):
+        for j in range(6):
+            col = cols[leg, j]
+            v = qd[leg, j]
+            tq = tau[leg, j]
+            gear = jp[J_N, col]
+            eta = jp[J_ETA, col]
+            om_m = gear * v
+            moving = abs(v) > _QD_TOL
+            if tq * v >= 0.0 or not moving:
+                tm = tq / (gear * eta)
+            else:
+                tm = tq * (eta / gear)
+            coul = 0.0
+            if moving:
+                coul = jp[J_TC, col] * (1.0 if v > 0.0 else -1.0)
+            tm = tm + jp[J_JM, col] * gear * qdd[leg, j] + coul + jp[J_FV, col] * om_m
+            cur = tm / jp[J_KT, col]
+            volt = jp[J_RA, col] * cur + jp[J_KB, col] * om_m
+            pw = volt * cur
+            p_bus += pw
+            if pw > 0.0:
+                p_clip += pw
+            if need[RMS_CURRENT]:
+                if i > 0:
+                    isq[col] += dt * (cur * cur + i_prev[col] * i_prev[col])
+                i_prev[col] = cur
+            if need[JOINT_POSITION]:
+                lo_ = jp[J_LOWER, col]
+                hi_ = jp[J_UPPER, col]
+                if math.isfinite(lo_) or math.isfinite(hi_):
+                    qa = qang[leg, j]
+                    u_pos = max(u_pos, max(qa - hi_, lo_ - qa))
+            if need[JOINT_VELOCITY] and math.isfinite(jp[J_VEL, col]):
+                u_vel = max(u_vel, abs(v) / jp[J_VEL, col])
+            if need[JOINT_EFFORT] and math.isfinite(jp[J_EFFORT, col]):
+                u_eff = max(u_eff, abs(tq) / jp[J_EFFORT, col])
+            if need[MOTOR_SPEED] and math.isfinite(jp[J_OMEGA, col]):
+                u_om = max(u_om, abs(om_m) / jp[J_OMEGA, col])
+            if need[VOLTAGE] and math.isfinite(jp[J_U, col]):
+                u_u = max(u_u, abs(volt) / jp[J_U, col])
+            if need[CURRENT] and math.isfinite(jp[J_IPEAK, col]):
+                u_i = max(u_i, abs(cur) / jp[J_IPEAK, col])
+    util[0] = u_pos
+    util[1] = u_vel
+    util[2] = u_eff
+    util[3] = u_om
+    util[4] = u_u
+    util[5] = u_i
+    return p_bus, p_clip
+
+
+@nb.njit(cache=True, error_model="numpy")
+def score_batch(
+    V,
+    S,
+    zc,
+    scal,
+    legf,
+    pos,
+    rot,
+    rot_eye,
+    axes,
+    ax_k,
+    lcom,
+    lmass,
+    linertia,
+    cols,
+    jp,
+    need,
+    gc_kind,
+    regen,
+    n_samples,
+    gc_only,
+    out,
+):
+    """Score K candidates at speed V into out (K, N_OUT) (columns: module constants).
+
+    scal (N_SCAL,): the S_* scalars; legf (2, N_LEGF): the L_* values of the left and
+    right leg; pos (2, 6, 3), rot (2, 6, 3, 3), rot_eye (2, 6) bool, axes (2, 6, 3),
+    ax_k (2, 6) (the axis's coordinate when it is +-e_k, else -1): each leg's chain
+    (dynamics.BodyModel, trunk frame); lcom (2, 6, 3), lmass (2, 6), linertia
+    (2, 6, 3, 3): its links; cols (2, 6): each leg joint's column; jp (N_JP, J): the
+    J_* values per joint (limits +inf where none); need (N_KIND,) bool: the kinds to
+    compute; gc_kind GEOMETRY or WB_GEOMETRY (the pruning constraint); regen: the bus
+    regenerates (else each joint's negative power counts as zero). Worst values and
+    times of kinds that need the motion, energy and MSR are NaN without motion; status
+    OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails),
+    OUT_OF_RANGE or INVALID (the numpy path handles those). With ``gc_only`` only GC.
+    """
+    W = scal[S_W]
+    C = scal[S_C]
+    dsp = scal[S_DSP]
+    grav = scal[S_G]
+    ea = scal[S_EA]
+    eb = scal[S_EB]
+    hx_azr = scal[S_HX]
+    hy_azr = scal[S_HY]
+    mass = scal[S_MASS]
+    gc_lo = scal[S_GC_LO]
+    gc_hi = scal[S_GC_HI]
+    eps = scal[S_EPS]
+    nj = jp.shape[1]
+    tab = np.empty((9, _N_SEG))
+    bnd = np.empty(_N_BOUND)
+    n = n_samples + 2 * (_N_BOUND - 2)
+    ts = np.empty(n)
+    ss = np.empty(n, dtype=np.int64)
+    nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
+    tg = np.empty(nbk)
+    sg = np.empty(nbk, dtype=np.int64)
+    st = np.empty(8)
+    sw = np.empty(6)
+    soles = np.zeros((2, 3))
+    soles[0, 1] = 0.5 * W
+    soles[1, 1] = -0.5 * W
+    offs = np.empty((2, 3))
+    for leg in range(2):
+        for a in range(3):
+            offs[leg, a] = legf[leg, L_GC_OFF + a]
+    fgg = np.empty((2, 3, nbk))
+    res = np.empty((2, 4))
+    # per-sample scratch
+    c_plan = np.empty(3)
+    pt = np.empty(3)
+    sc = np.empty((2, 3, 6))
+    R = np.empty((2, 6, 3, 3))
+    P = np.empty((2, 6, 3))
+    Wx = np.empty((2, 6, 3))
+    Cx = np.empty((2, 6, 3))
+    SF = np.empty((2, 3))
+    H = np.empty((2, 6, 3))
+    G = np.empty((2, 3, 6))
+    A = np.empty((3, 3))
+    vs = np.zeros((2, 3))
+    acs = np.zeros((2, 3))
+    qd = np.empty((2, 6))
+    qdd = np.empty((2, 6))
+    omega = np.empty((6, 3))
+    alpha = np.empty((6, 3))
+    accc = np.empty((6, 3))
+    acc_s = np.empty(6)
+    fb = np.empty((2, 6, 3))
+    mom = np.empty((2, 6, 3))
+    lim_w = np.empty(6)
+    lim_t = np.empty(6)
+    util = np.empty(6)
+    wrench = np.empty((2, 6))
+    tau = np.empty((2, 6))
+    qang = np.empty((2, 6))
+    i_prev = np.empty(nj)
+    isq = np.empty(nj)
+    for k in range(S.shape[0]):
+        s = S[k]
+        z = zc[k]
+        for col in range(N_OUT):
+            out[k, col] = np.nan
+        if not (math.isfinite(V) and V > 0 and math.isfinite(s) and s > 0):
+            out[k, STATUS] = INVALID
+            continue
+        if not (math.isfinite(z) and z > 0):
+            out[k, STATUS] = INVALID
+            continue
+        if not _setup(V, s, z, W, dsp, grav, ea, eb, tab, bnd):
+            out[k, STATUS] = OUT_OF_RANGE
+            continue
+        om = tab[8, 0]
+        T = tab[8, 1]
+        t_ss = tab[8, 2]
+        inv = 0.5 / tab[8, 4]
+        _grid(bnd, n_samples, ts, ss)
+        # GC, before any IK.
+        gc_w = -np.inf
+        gc_t = 0.0
+        if gc_kind == GEOMETRY:
+            _grid(bnd, _N_BRACKET, tg, sg)
+            _reach(tab, T, om, s, C, t_ss, z, tg, sg, soles, offs, st, sw, fgg, res)
+            for leg in range(2):
+                if res[leg, 0] - gc_hi > gc_w:
+                    gc_w = res[leg, 0] - gc_hi
+                    gc_t = res[leg, 1]
+                if gc_lo - res[leg, 2] > gc_w:
+                    gc_w = gc_lo - res[leg, 2]
+                    gc_t = res[leg, 3]
+        else:
+            for i in range(n):
+                t = ts[i]
+                _state(tab, om, t, ss[i], st)
+                _swing(s, C, t_ss, t, _phase(ss[i]), sw)
+                e_hi = -np.inf
+                e_lo = np.inf
+                for leg in range(2):
+                    sx = sw[0] if leg == 1 else 0.0
+                    sz = sw[1] if leg == 1 else 0.0
+                    d0 = sx + legf[leg, L_ANKLE] - (st[0] - scal[S_REF_COM] + legf[leg, L_HIP])
+                    d1 = (
+                        soles[leg, 1]
+                        + legf[leg, L_ANKLE + 1]
+                        - (st[1] - scal[S_REF_COM + 1] + legf[leg, L_HIP + 1])
+                    )
+                    d2 = (
+                        sz
+                        + legf[leg, L_ANKLE + 2]
+                        - (z - scal[S_REF_COM + 2] + legf[leg, L_HIP + 2])
+                    )
+                    e = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                    e_hi = max(e_hi, e)
+                    e_lo = min(e_lo, e)
+                gc_w, gc_t = _better(gc_w, gc_t, max(e_hi - gc_hi, gc_lo - e_lo), t)
+        out[k, WORST + gc_kind] = gc_w
+        out[k, TIME + gc_kind] = gc_t
+        out[k, STATUS] = OK
+        if gc_only:
+            continue
+        reach = gc_w <= scal[S_GC_LIMIT] + scal[S_TOL]
+        # Pattern-level constraints (the lumped model's SC, FFL, YML).
+        zmp_w = fr_w = yaw_w = -np.inf
+        zmp_t = fr_t = yaw_t = 0.0
+        if need[ZMP] or need[FRICTION] or need[YAW]:
+            for i in range(n):
+                t = ts[i]
+                seg = ss[i]
+                ph = _phase(seg)
+                _state(tab, om, t, seg, st)
+                p = st[6]
+                q = st[7]
+                if need[ZMP]:
+                    d = _zmp_distance(p, q, ph, s, W, hx_azr, hy_azr)
+                    zmp_w, zmp_t = _better(zmp_w, zmp_t, d, t)
+                if need[FRICTION]:
+                    fr = math.sqrt(st[4] * st[4] + st[5] * st[5]) / grav
+                    fr_w, fr_t = _better(fr_w, fr_t, fr, t)
+                if need[YAW]:
+                    if ph == 0:
+                        w = 0.5 + (st[0] + 0.5 * s) * inv
+                    elif ph == 2:
+                        w = 0.5 + (0.5 * s - st[0]) * inv
+                    else:
+                        w = 1.0
+                    if ph != 1 and w < 0.5:
+                        cx = -s if ph == 0 else s
+                        cy = -0.5 * W
+                    else:
+                        cx = 0.0
+                        cy = 0.5 * W
+                    mz = abs(mass * ((p - cx) * st[5] - (q - cy) * st[4]))
+                    yaw_w, yaw_t = _better(yaw_w, yaw_t, mz, t)
+            out[k, WORST + ZMP] = zmp_w
+            out[k, TIME + ZMP] = zmp_t
+            out[k, WORST + FRICTION] = fr_w
+            out[k, TIME + FRICTION] = fr_t
+            out[k, WORST + YAW] = yaw_w
+            out[k, TIME + YAW] = yaw_t
+        if not reach:
+            out[k, STATUS] = PRUNED
+            continue
+        # The whole body, sample by sample.
+        mbz_w = cf_w = cy_w = -np.inf
+        mbz_t = cf_t = cy_t = 0.0
+        for c in range(6):
+            lim_w[c] = -np.inf
+            lim_t[c] = 0.0
+        for a in range(3):
+            pt[a] = -scal[S_REF_COM + a]  # offset p_t - c_plan of the reference posture
+        e = 0.0
+        for j in range(nj):
+            isq[j] = 0.0
+        ok = True
+        t_prev = 0.0
+        sup_prev = 0.0
+        for i in range(n):
+            t = ts[i]
+            seg = ss[i]
+            ph = _phase(seg)
+            _state(tab, om, t, seg, st)
+            _swing(s, C, t_ss, t, ph, sw)
+            c_plan[0] = st[0]
+            c_plan[1] = st[1]
+            c_plan[2] = z
+            soles[1, 0] = sw[0]
+            soles[1, 2] = sw[1]
+            vs[1, 0] = sw[2]
+            vs[1, 2] = sw[3]
+            acs[1, 0] = sw[4]
+            acs[1, 2] = sw[5]
+            for a in range(3):
+                pt[a] += c_plan[a]
+            if not _place(
+                scal,
+                legf,
+                pos,
+                rot,
+                rot_eye,
+                axes,
+                ax_k,
+                lcom,
+                lmass,
+                c_plan,
+                soles,
+                pt,
+                sc,
+                R,
+                P,
+                Wx,
+                Cx,
+                SF,
+                H,
+                G,
+                A,
+            ):
+                ok = False
+                break
+            _, _, F2, M0, M1, _ = _dynamics(
+                scal,
+                legf,
+                lmass,
+                linertia,
+                st,
+                ph,
+                s,
+                inv,
+                c_plan,
+                soles,
+                vs,
+                acs,
+                pt,
+                sc,
+                R,
+                P,
+                Wx,
+                Cx,
+                SF,
+                H,
+                G,
+                A,
+                qd,
+                qdd,
+                omega,
+                alpha,
+                accc,
+                acc_s,
+                fb,
+                mom,
+                wrench,
+                tau,
+            )
+            # Constraints on the multibody wrenches.
+            if need[MB_ZMP]:
+                p = -M1 / F2
+                q = M0 / F2
+                d = _zmp_distance(p, q, ph, s, W, hx_azr, hy_azr)
+                mbz_w, mbz_t = _better(mbz_w, mbz_t, d, t)
+            if need[CONTACT_FRICTION]:
+                ratio = -np.inf
+                for leg in range(2):
+                    fz = wrench[leg, 2]
+                    fxy = math.hypot(wrench[leg, 0], wrench[leg, 1])
+                    if fz != 0.0 or fxy != 0.0:
+                        r_leg = fxy / fz if fz > 0.0 else np.inf
+                    else:
+                        r_leg = 0.0
+                    ratio = max(ratio, r_leg)
+                cf_w, cf_t = _better(cf_w, cf_t, ratio, t)
+            if need[CONTACT_YAW]:
+                cy_w, cy_t = _better(cy_w, cy_t, max(abs(wrench[0, 5]), abs(wrench[1, 5])), t)
+            if need[JOINT_POSITION]:
+                for leg in range(2):
+                    X = sc[leg, 2, 0]
+                    Y = sc[leg, 2, 1]
+                    c4 = sc[leg, 2, 2]
+                    th2 = math.atan2(sc[leg, 0, 1], sc[leg, 1, 1])
+                    th3 = math.atan2(Y, X)
+                    th4 = math.acos(c4)
+                    sg_ = legf[leg, L_SIGNS : L_SIGNS + 6]
+                    qang[leg, 0] = 0.0
+                    qang[leg, 1] = sg_[1] * th2
+                    qang[leg, 2] = sg_[2] * th3
+                    qang[leg, 3] = sg_[3] * th4
+                    qang[leg, 4] = sg_[4] * -(th3 + th4)
+                    qang[leg, 5] = sg_[5] * -th2
+            p_bus, p_clip = _drives(
+                cols, jp, need, qd, qdd, tau, qang, i, t - t_prev, isq, i_prev, util
+            )
+            for c in range(6):
+                lim_w[c], lim_t[c] = _better(lim_w[c], lim_t[c], util[c], t)
+            if regen:
+                sup = max(p_bus, 0.0) + eps * min(p_bus, 0.0)
+            else:
+                sup = p_clip
+            if i > 0:
+                e += (t - t_prev) * (sup + sup_prev)
+            sup_prev = sup
+            t_prev = t
+            for a in range(3):
+                pt[a] -= c_plan[a]  # the offset warm-starts the next sample
+        if not ok:
+            out[k, STATUS] = UNREACHABLE
+            continue
+        e *= 0.5
+        out[k, ENERGY] = e
+        out[k, MSR] = e / (mass * grav * s)
+        out[k, WORST + MB_ZMP] = mbz_w
+        out[k, TIME + MB_ZMP] = mbz_t
+        out[k, WORST + CONTACT_FRICTION] = cf_w
+        out[k, TIME + CONTACT_FRICTION] = cf_t
+        out[k, WORST + CONTACT_YAW] = cy_w
+        out[k, TIME + CONTACT_YAW] = cy_t
+        for c in range(6):
+            out[k, WORST + JOINT_POSITION + c] = lim_w[c]
+            out[k, TIME + JOINT_POSITION + c] = lim_t[c]
+        if need[RMS_CURRENT]:
+            dur = ts[n - 1] - ts[0]
+            u_rms = -np.inf
+            for col in range(nj):
+                if math.isfinite(jp[J_ICONT, col]):
+                    u_rms = max(u_rms, math.sqrt(0.5 * isq[col] / dur) / jp[J_ICONT, col])
+            out[k, WORST + RMS_CURRENT] = u_rms
+            out[k, TIME + RMS_CURRENT] = ts[0]
