@@ -1001,6 +1001,8 @@ def score_batch(
     # per-sample scratch
     c_plan = np.empty(3)
     pt = np.empty(3)
+    off1 = np.empty(3)
+    off2 = np.empty(3)
     sc = np.empty((2, 3, 6))
     R = np.empty((2, 6, 3, 3))
     P = np.empty((2, 6, 3))
@@ -1139,7 +1141,10 @@ def score_batch(
             lim_w[c] = -np.inf
             lim_t[c] = 0.0
         for a in range(3):
-            pt[a] = -scal[S_REF_COM + a]  # offset p_t - c_plan of the reference posture
+            off1[a] = -scal[S_REF_COM + a]  # offset p_t - c_plan of the reference posture
+        n_hist = 0  # offsets known in this segment: off1 at t1, off2 at t2 < t1
+        t1 = t2 = 0.0
+        seg1 = -1
         e = 0.0
         for j in range(nj):
             isq[j] = 0.0
@@ -1161,8 +1166,15 @@ def score_batch(
             vs[1, 2] = sw[3]
             acs[1, 0] = sw[4]
             acs[1, 2] = sw[5]
+            # Warm start: the trunk offset extrapolated linearly from the two samples before
+            # in this segment (the offset is continuous across a boundary, its rate is not).
+            if seg != seg1 and n_hist > 1:
+                n_hist = 1
             for a in range(3):
-                pt[a] += c_plan[a]
+                o = off1[a]
+                if n_hist >= 2:
+                    o += (off1[a] - off2[a]) * ((t - t1) / (t1 - t2))
+                pt[a] = c_plan[a] + o
             if not _place(
                 scal,
                 legf,
@@ -1269,8 +1281,17 @@ def score_batch(
                 e += (t - t_prev) * (sup + sup_prev)
             sup_prev = sup
             t_prev = t
+            if n_hist == 0:
+                n_hist = 1
+            elif t != t1:
+                for a in range(3):
+                    off2[a] = off1[a]
+                t2 = t1
+                n_hist = 2
             for a in range(3):
-                pt[a] -= c_plan[a]  # the offset warm-starts the next sample
+                off1[a] = pt[a] - c_plan[a]  # warm-starts the next sample
+            t1 = t
+            seg1 = seg
         if not ok:
             out[k, STATUS] = UNREACHABLE
             continue
