@@ -31,6 +31,11 @@ kernel against it and against the per-sample Pinocchio path); it converges the
 placement to 1e-11 m over the whole batch, this kernel per sample, so the two
 agree to round-off of that tolerance (1e-10 relative), not bit for bit.
 
+A candidate whose knee-forward angles leave the URDF's range on a leg whose knee may
+also bend backward gets status BRANCH: the numpy pipeline decides there whether the
+knee-backward branch stays inside (robot/kinematics.py, ``leg_motion``), as in the
+paper kernel.
+
 The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`: numba's disk
 cache of this module does not see edits to that one (clear ``__pycache__`` after
 changing it).
@@ -45,8 +50,8 @@ import numpy as np
 
 from gaitplan.kernels import paper
 
-#: Status codes of a candidate.
-OK, PRUNED, UNREACHABLE, OUT_OF_RANGE, INVALID = 0, 1, 2, 3, 4
+#: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it).
+OK, PRUNED, UNREACHABLE, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4, 5
 #: Constraint kinds the kernel computes (index into the worst and time columns).
 (
     GEOMETRY,
@@ -100,7 +105,8 @@ L_HIP = 20  # 3: the hip joint origin (leg.hip), trunk frame
 L_ANKLE = 23  # 3: leg.ankle, sole frame
 L_MASS = 26  # the leg's mass
 L_CANONICAL = 27  # 1: the chain of _fk_canonical
-N_LEGF = 28
+L_BACKWARD = 28  # 1: the IK may take the knee-backward branch (kinematics.py)
+N_LEGF = 29
 #: Per-joint parameters (``jp``, one row each, columns in joint order).
 (
     J_N,
@@ -979,6 +985,7 @@ def score_batch(
     gc_hi = scal[S_GC_HI]
     eps = scal[S_EPS]
     nj = jp.shape[1]
+    branches = legf[0, L_BACKWARD] > 0.0 or legf[1, L_BACKWARD] > 0.0
     tab = np.empty((9, _N_SEG))
     bnd = np.empty(_N_BOUND)
     n = n_samples + 2 * (_N_BOUND - 2)
@@ -1149,6 +1156,7 @@ def score_batch(
         for j in range(nj):
             isq[j] = 0.0
         ok = True
+        knee_back = False
         t_prev = 0.0
         sup_prev = 0.0
         for i in range(n):
@@ -1253,7 +1261,7 @@ def score_batch(
                 cf_w, cf_t = _better(cf_w, cf_t, ratio, t)
             if need[CONTACT_YAW]:
                 cy_w, cy_t = _better(cy_w, cy_t, max(abs(wrench[0, 5]), abs(wrench[1, 5])), t)
-            if need[JOINT_POSITION]:
+            if need[JOINT_POSITION] or branches:
                 for leg in range(2):
                     X = sc[leg, 2, 0]
                     Y = sc[leg, 2, 1]
@@ -1268,6 +1276,12 @@ def score_batch(
                     qang[leg, 3] = sg_[3] * th4
                     qang[leg, 4] = sg_[4] * -(th3 + th4)
                     qang[leg, 5] = sg_[5] * -th2
+                    if legf[leg, L_BACKWARD] > 0.0 and not knee_back:
+                        for j in range(6):
+                            col = cols[leg, j]
+                            qa = qang[leg, j]
+                            if max(qa - jp[J_UPPER, col], jp[J_LOWER, col] - qa) > scal[S_TOL]:
+                                knee_back = True  # the numpy pipeline may bend it backward
             p_bus, p_clip = _drives(
                 cols, jp, need, qd, qdd, tau, qang, i, t - t_prev, isq, i_prev, util
             )
@@ -1294,6 +1308,9 @@ def score_batch(
             seg1 = seg
         if not ok:
             out[k, STATUS] = UNREACHABLE
+            continue
+        if knee_back:
+            out[k, STATUS] = BRANCH
             continue
         e *= 0.5
         out[k, ENERGY] = e

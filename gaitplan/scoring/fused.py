@@ -382,6 +382,7 @@ _CANONICAL_AXES = np.array(
 
 
 def _pack_physical(problem: Problem) -> PhysicalInputs | None:
+    from gaitplan.robot.kinematics import backward_knee_allowed, knee_branch
     from gaitplan.scoring.constraints.base import TOLERANCE
     from gaitplan.scoring.dynamics import body_model
 
@@ -394,6 +395,8 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
     cfs = [closed_form_leg(robot, name) for name in ("left", "right")]
     if any(cf is None for cf in cfs):
         return None
+    if any(knee_branch(robot, name) < 0 for name in ("left", "right")):
+        return None  # the kernel solves the knee-forward branch only
     numbers = _kind_numbers()
     kinds = _kinds()
     judged, gcs = [], []
@@ -447,7 +450,7 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
             problem.bus.regeneration_efficiency,
         ]
     )
-    legf = np.zeros((2, 28))
+    legf = np.zeros((2, 29))
     pos = np.zeros((2, 6, 3))
     rot = np.zeros((2, 6, 3, 3))
     rot_eye = np.zeros((2, 6), dtype=bool)
@@ -477,6 +480,7 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
         lcom[i], lmass[i], linertia[i] = body.com, body.mass, body.inertia
         canonical = rot_eye[i].all() and (body.axes == cf.signs[:, None] * _CANONICAL_AXES).all()
         legf[i, 27] = 1.0 if canonical else 0.0
+        legf[i, 28] = float(backward_knee_allowed(robot, name))
         cols[i] = [problem.joint_names.index(j) for j in leg.joint_names]
     drive, lim = problem.drive, problem.joint_limits
     jp = np.array(
@@ -540,6 +544,7 @@ def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndar
         z = z.reshape(1)
     if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
         return None
+    S, z = np.ascontiguousarray(S), np.ascontiguousarray(z)  # one compiled signature
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, *inputs.arrays, inputs.regeneration, inputs.n_samples, gc_only)
     _call(kernel, "physical_compile_s", "physical", args, out)
