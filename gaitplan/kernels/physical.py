@@ -36,6 +36,12 @@ also bend backward gets status BRANCH: the numpy pipeline decides there whether 
 knee-backward branch stays inside (robot/kinematics.py, ``leg_motion``), as in the
 paper kernel.
 
+The helpers allocate nothing and are compiled without numba's reference counting
+(``_nrt=False``): called per sample with many array arguments (and views of them),
+the counting's atomic operations otherwise cost more than the arithmetic (measured:
+about 3x the whole kernel's time). Only :func:`_grid` and :func:`score_batch`, which
+allocate, keep it.
+
 The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`: numba's disk
 cache of this module does not see edits to that one (clear ``__pycache__`` after
 changing it).
@@ -141,17 +147,17 @@ _N_BOUND = paper._N_BOUND
 # The paper kernel's helpers are inline="always" (numba inlines their IR at every call
 # site, which multiplies the compile time of a large caller): here each is compiled once,
 # as a function of its own, and called.
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
     return paper._setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _state(tab, om, t, seg, out):
     paper._state(tab, om, t, seg, out)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _swing(S, C, t_ss, t, phase, out):
     paper._swing(S, C, t_ss, t, phase, out)
 
@@ -161,17 +167,17 @@ def _grid(bnd, n, t, seg):
     paper._grid(bnd, n, t, seg)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
     paper._reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _phase(seg):
     return paper._phase(seg)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _zmp_distance(p, q, ph, S, W, hx, hy):
     """Signed distance of the ZMP (p, q) outside its region in phase ph (model/azr.py)."""
     if ph == 1:
@@ -179,7 +185,7 @@ def _zmp_distance(p, q, ph, S, W, hx, hy):
     return paper._hull_sdf(-p if ph == 2 else p, q, S, W, hx, hy)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _better(worst, when, v, t):
     """(worst, time) after a sample of value v at t: np.argmax's first maximum, NaN first."""
     if math.isnan(worst):
@@ -189,12 +195,12 @@ def _better(worst, when, v, t):
     return worst, when
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _ik(d0, d1, d2, L1, L2, signs, sc, H):
     """Closed-form IK (robot/kinematics.py) of d = ankle - hip: sin and cos of the canonical
     angles theta_1..6 into sc[0], sc[1], (X, Y, c4, d) into sc[2], and H (6, 3), the joint
@@ -260,7 +266,7 @@ def _ik(d0, d1, d2, L1, L2, signs, sc, H):
     return True
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
     """Joint accelerations (6,) of the closed form for the ankle's velocity v and
     acceleration a relative to the hip (dynamics.closed_form_qdd), d from sc[2, 3:]."""
@@ -296,7 +302,7 @@ def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
     qdd[5] = signs[5] * -th2dd
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk):
     """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
     axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
@@ -357,7 +363,7 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk):
         s_fk[a] = p[5, a] + sole[a]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_fk):
     """Chain pose (dynamics._chain_pose) of one leg from sc: link frames R (6, 3, 3), joint
     origins p, axes w, link COMs c (6, 3), sole s_fk (3,) (world axes, trunk origin)."""
@@ -434,7 +440,7 @@ def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_
         s_fk[a] = p[5, a] + R[5, a, 0] * sole[0] + R[5, a, 1] * sole[1] + R[5, a, 2] * sole[2]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
     """The chain pose of leg ``leg`` from its IK (sc[leg]) into R .. SF[leg]."""
     sole = legf[leg, L_SOLE : L_SOLE + 3]
@@ -463,7 +469,7 @@ def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
         )
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _solve3(A, b0, b1, b2):
     """x with A x = b, A (3, 3) (Cramer's rule, as dynamics._solve3)."""
     c00, c01, c02 = _cross(A[0, 1], A[1, 1], A[2, 1], A[0, 2], A[1, 2], A[2, 2])
@@ -477,7 +483,7 @@ def _solve3(A, b0, b1, b2):
     )
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _gain(leg, p, w, c, lmass, body_mass, G):
     """The COM gain G (3, 6) of one leg: column j = w_j x (sum_{b >= j} m_b (c_b - p_j)) / m."""
     bx = 0.0
@@ -499,7 +505,7 @@ def _gain(leg, p, w, c, lmass, body_mass, G):
         G[2, j] = g2 / body_mass
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
     """Chain rates (dynamics._chain_rates): link angular velocity, acceleration, COM
     acceleration (6, 3); the sole's linear and angular acceleration into acc_s (6,)."""
@@ -558,7 +564,7 @@ def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
     acc_s[5] = al2
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _place(
     scal,
     legf,
@@ -640,7 +646,7 @@ def _place(
     return False
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _dynamics(
     scal,
     legf,
@@ -873,7 +879,7 @@ def _dynamics(
     return F0, F1, F2, M0, M1, M2
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _drives(cols, jp, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     """The drive model of every joint at one sample (drive.drive_state): the limits'
     utilisations into util (6, JOINT_POSITION .. CURRENT order), the squared currents'
