@@ -22,6 +22,7 @@ numba is missing the numpy pipeline runs and a
 from __future__ import annotations
 
 import contextlib
+import functools
 import sys
 import threading
 import time
@@ -168,8 +169,9 @@ def _pack(problem: Problem) -> FusedInputs | PhysicalInputs | None:
     )
 
 
-#: Seconds after which a first kernel call says on stderr that it is compiling.
-COMPILE_NOTICE_S = 3.0
+#: Seconds after which a first kernel call says on stderr that it is compiling (loading
+#: numba's disk cache takes about a second, compiling tens of seconds).
+COMPILE_NOTICE_S = 10.0
 
 
 def _call(kernel, key: str, model: str, args: tuple, out: np.ndarray) -> None:
@@ -182,8 +184,8 @@ def _call(kernel, key: str, model: str, args: tuple, out: np.ndarray) -> None:
 
     def notice() -> None:
         sys.stderr.write(
-            f"gaitplan: compiling the {model} model's fused scorer (numba, once: later runs "
-            "load it from the disk cache)...\n"
+            f"gaitplan: compiling the {model} model's fused scorer (numba; once, later runs "
+            "load it from its disk cache)...\n"
         )
         sys.stderr.flush()
 
@@ -304,6 +306,37 @@ class PhysicalInputs:
     constraints: tuple[_Judged, ...]  # in the problem's order
     regeneration: bool
     n_samples: int
+    tolerance: float  # of every verdict (constraints.base.TOLERANCE)
+
+    @functools.cached_property
+    def names(self) -> tuple[str, ...]:
+        """The constraints' names, in the problem's order."""
+        return tuple(c.name for c in self.constraints)
+
+    @functools.cached_property
+    def kinds(self) -> np.ndarray:
+        """(C,) the constraints' kinds in the kernel."""
+        return np.array([c.kind for c in self.constraints], dtype=np.int64)
+
+    @functools.cached_property
+    def limits(self) -> np.ndarray:
+        """(C,) the constraints' limits."""
+        return np.array([c.limit for c in self.constraints], dtype=float)
+
+    @functools.cached_property
+    def scales(self) -> np.ndarray:
+        """(C,) the normalisations of their margins."""
+        return np.array([c.scale for c in self.constraints], dtype=float)
+
+    @functools.cached_property
+    def on_motion(self) -> np.ndarray:
+        """(C,) bool: judged on the motion (no verdict without one)."""
+        return np.array([c.motion for c in self.constraints], dtype=bool)
+
+    @functools.cached_property
+    def gc_index(self) -> int:
+        """The pruning constraint's position among the constraints."""
+        return self.constraints.index(self.gc)
 
 
 def _kinds() -> dict[type, str]:
@@ -530,6 +563,7 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
         constraints=tuple(judged),
         regeneration=bool(opts.regeneration),
         n_samples=int(opts.n_samples),
+        tolerance=TOLERANCE,
     )
 
 
@@ -555,7 +589,6 @@ def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndar
 
 def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> Scores | None:
     """Problem.score of the physical model through its kernel (None: the numpy path runs)."""
-    from gaitplan.scoring.constraints.base import TOLERANCE
     from gaitplan.scoring.results import Scores
 
     out = _run_physical(inputs, speed, S, z, False)
@@ -566,28 +599,25 @@ def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> S
     motion = status == kr.OK
     failed = status == kr.UNREACHABLE  # the legs reach (GC holds) but the placement fails
     msr = out[:, kr.MSR].copy()
-    feasible = motion & np.isfinite(msr)
-    ok, worst, when, margin = {}, {}, {}, {}
-    for c in inputs.constraints:
-        w = out[:, kr.WORST + c.kind].copy()
-        t = out[:, kr.TIME + c.kind].copy()
-        good = w <= c.limit + TOLERANCE
-        m = (c.limit - w) / c.scale
-        if c.motion:
-            good |= ~motion
-        elif c is inputs.gc:
-            good &= ~failed
-            m = np.where(failed, np.minimum(m, 0.0), m)
-        ok[c.name], worst[c.name], when[c.name], margin[c.name] = good, w, t, m
-        feasible &= good
+    # All constraints at once, (C, K): worst and time as the kernel gives them (NaN without a
+    # motion for those judged on it), verdicts and margins as worst_over_step.
+    worst = out[:, kr.WORST + inputs.kinds].T.copy()
+    when = out[:, kr.TIME + inputs.kinds].T.copy()
+    ok = worst <= inputs.limits[:, None] + inputs.tolerance
+    margin = (inputs.limits[:, None] - worst) / inputs.scales[:, None]
+    ok[inputs.on_motion] |= ~motion
+    g = inputs.gc_index  # no motion although GC holds: GC fails
+    ok[g] &= ~failed
+    margin[g] = np.where(failed, np.minimum(margin[g], 0.0), margin[g])
+    names = inputs.names
     return Scores(
         step_length=np.array(S, dtype=float).reshape(-1),
         com_height=np.array(z, dtype=float).reshape(-1),
         msr=msr,
         energy=out[:, kr.ENERGY].copy(),
-        feasible=feasible,
-        ok=ok,
-        worst=worst,
-        time=when,
-        margin=margin,
+        feasible=motion & np.isfinite(msr) & ok.all(axis=0),
+        ok=dict(zip(names, ok, strict=True)),
+        worst=dict(zip(names, worst, strict=True)),
+        time=dict(zip(names, when, strict=True)),
+        margin=dict(zip(names, margin, strict=True)),
     )
