@@ -218,8 +218,10 @@ def bench_fused(batch: int, repeat: int) -> dict:
 
 def bench_physical(batch: int, repeat: int) -> dict:
     """Per-candidate time under the physical model (whole-body dynamics, drives, limits),
-    batched: the paper's robot (massless legs) and Talos (legs with mass), and Talos's MSR
-    against the per-sample Pinocchio reference of the dynamics."""
+    through its fused kernel (gaitplan/kernels/physical.py): batched, the paper's robot
+    (massless legs) and Talos (legs with mass); Talos alone; Talos on the per-sample
+    Pinocchio reference of the dynamics (``kinematics="reference"``: Newton IK, rnea and
+    frame Jacobians per sample), its speedup against that and its MSR agreement."""
     from gaitplan.robot.descriptions import builtin_robots
 
     paper = Problem()
@@ -232,11 +234,16 @@ def bench_physical(batch: int, repeat: int) -> dict:
     St = rng.uniform(0.1, 0.4, batch)
     zt = rng.uniform(hi - 0.2, hi - 0.05, batch)
     a, b = talos.score(0.5, St[:2], zt[:2]).msr, ref.score(0.5, St[:2], zt[:2]).msr
+    batched = _median_ms(lambda: talos.score(0.5, St, zt), max(3, repeat // 3), per=batch)
+    reference = _median_ms(lambda: ref.score(0.5, St[:1], zt[:1]), 1)
     return {
         "physical_candidate_ms": _median_ms(lambda: paper.score(0.4, S, z), repeat, per=batch),
-        "physical_talos_candidate_ms": _median_ms(
-            lambda: talos.score(0.5, St, zt), max(3, repeat // 3), per=batch
+        "physical_talos_candidate_ms": batched,
+        "physical_talos_single_candidate_ms": _median_ms(
+            lambda: talos.score(0.5, St[:1], zt[:1]), repeat
         ),
+        "physical_talos_reference_candidate_ms": reference,
+        "physical_talos_speedup": reference / batched,
         "physical_talos_vs_reference_max_rel_msr_diff": float(np.max(np.abs(a - b) / b)),
     }
 
