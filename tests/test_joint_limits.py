@@ -206,3 +206,23 @@ def test_the_generated_urdf_declares_the_documented_ranges():
             assert (lo[0], hi[0]) == pytest.approx((lower, upper), abs=1e-15)
             assert -math.pi < lo[0] < hi[0] < math.pi
     assert JOINT_RANGES["knee"] == pytest.approx((0.0, math.radians(150.0)))
+
+
+def test_the_search_finds_the_reach_top_when_the_box_bottom_is_cut():
+    """With the knee folding to 150 degrees GC fails at the bottom of the paper's box (z_c
+    below 0.41 m) as well as at its top: the bisection for the highest reachable z_c still
+    finds the top edge (a margin that is negative, positive, then negative), so the paper
+    model's optimum at 0.4 m/s sits on the reach, GC's margin within 5e-7 of 0 (a miscount
+    of the reaching samples left it 1e-6 inside, with a higher MSR)."""
+    from gaitplan.search.optimizer import _last_reaching, default_bounds, optimize
+
+    x, reached = _last_reaching(
+        lambda x: np.minimum(x - 0.3, 0.8 - x), np.array([0.0]), np.array([1.0])
+    )
+    assert reached[0] and x[0] == pytest.approx(0.8, abs=1e-6) and x[0] <= 0.8
+    problem = Problem(options=ModelOptions(model="paper"))
+    assert default_bounds(problem).com_height == (0.35, 0.85)  # the paper's box is kept
+    assert problem.com_height_range()[0] > 0.35
+    opt = optimize(problem, 0.4)
+    margin = problem.reach_margin(0.4, np.array([opt.step_length]), np.array([opt.com_height]))
+    assert 0.0 <= margin[0] < 5e-7 and "geometry" in opt.binding

@@ -119,13 +119,15 @@ def default_bounds(problem: Problem) -> Bounds:
 
     The paper's box, S in [0.05, 1.2] m and z_c in [0.35, 0.85] m, when the robot
     stands in about the same range of COM heights as the paper's (its highest
-    reachable z_c within 5 cm of 0.85 m); otherwise the same box relative to the
-    robot: z_c from 17 % of its standing range up to 6 mm above its reach, S up
-    to twice its leg length.
+    reachable z_c within 5 cm of 0.85 m, its lowest below 0.45 m: the paper's
+    robot, whose knee folds to 150 degrees, stands from 0.41 m, and GC cuts the
+    box's corner below); otherwise the same box relative to the robot: z_c from
+    17 % of its standing range up to 6 mm above its reach, S up to twice its leg
+    length.
     """
     paper = Bounds()
     lo, hi = problem.com_height_range()
-    if abs(hi - paper.com_height[1]) < 0.05 and lo < paper.com_height[0]:
+    if abs(hi - paper.com_height[1]) < 0.05 and lo < paper.com_height[0] + 0.1:
         return paper
     leg = min(leg.length for leg in problem.robot.legs.values())
     return Bounds(
@@ -286,20 +288,24 @@ def _feasible_msr(obj: _Objective, S: float, z: float) -> float:
 
 
 def _last_reaching(margin, lo: np.ndarray, hi: np.ndarray, n: int = 17, passes: int = 5):
-    """Batched bisection of rows of a falling margin: the largest x in [lo, hi] with margin >= 0.
+    """Batched bisection of rows of a margin: the largest x in [lo, hi] with margin >= 0.
 
-    ``margin(x)`` takes an (R, n) array. Returns (x, reached): x per row (lo where
-    nothing in the row reaches, then reached is False).
+    ``margin(x)`` takes an (R, n) array. Each pass keeps the bracket around the last
+    sample with margin >= 0 (so a margin that also fails at the low end, as GC below
+    the lowest z_c the knee's range allows, still gives its upper edge). Returns
+    (x, reached): x per row (lo where nothing in the row reaches, then reached is False).
     """
     frac = np.linspace(0.0, 1.0, n)
     rows = np.arange(lo.size)
     reached = np.zeros(lo.size, dtype=bool)
     for _ in range(passes):  # each pass shrinks the bracket (n - 1) times
         x = lo[:, None] + frac[None, :] * (hi - lo)[:, None]
-        n_ok = (margin(x) >= 0).sum(axis=1)
-        reached |= n_ok > 0
-        new_lo = np.where(n_ok > 0, x[rows, np.clip(n_ok - 1, 0, n - 1)], lo)
-        hi = np.where(n_ok < n, x[rows, np.clip(n_ok, 0, n - 1)], hi)
+        ok = margin(x) >= 0
+        any_ok = ok.any(axis=1)
+        last = n - 1 - np.argmax(ok[:, ::-1], axis=1)  # the last sample that reaches
+        reached |= any_ok
+        new_lo = np.where(any_ok, x[rows, last], lo)
+        hi = np.where(any_ok & (last < n - 1), x[rows, np.clip(last + 1, 0, n - 1)], hi)
         lo = new_lo
     return lo, reached
 
@@ -418,15 +424,19 @@ def _refine(
             sc = obj.score(S_p, z_p)
             outside = (x[:, 0] - S_p) / scale[0] + (x[:, 1] - z_p) / scale[1]
             f = np.where(np.isfinite(sc.msr), sc.msr, 1e3) + 10.0 * outside
-            # + 1e-8: the verdicts' round-off tolerance; the proposed ZMP sits exactly on
-            # the AZR edge (margin 0 up to round-off), which must not read as violated.
-            other = [sc.margin[n] + 1e-8 for n in sc.margin if n not in pruning]
             # The pruning constraints at the point itself (smooth, from the pattern alone), not
             # at its projection; where nothing was projected the score already holds them.
             moved = (S_p != x[:, 0]) | (z_p != x[:, 1])
             held = [np.minimum.reduce([sc.margin[n] for n in pruning])] if pruning else []
             if held and moved.any():
                 held[0][moved] = obj.problem.reach_margin(obj.speed, x[moved, 0], x[moved, 1])
+            # + 1e-8: the verdicts' round-off tolerance; the proposed ZMP sits exactly on
+            # the AZR edge (margin 0 up to round-off), which must not read as violated. A
+            # constraint on the motion is not judged (NaN) where the legs do not reach: it
+            # reads as violated there by as much as the reach is (SLSQP cannot take a NaN).
+            unreached = np.minimum(held[0], 0.0) if held else np.full(3, -1.0)
+            other = [np.where(np.isnan(sc.margin[n]), unreached, sc.margin[n] + 1e-8)
+                     for n in sc.margin if n not in pruning]  # fmt: skip
             g = np.column_stack([*held, *other])
             if len(cache) > 512:
                 cache.clear()
