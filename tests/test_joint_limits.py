@@ -226,3 +226,23 @@ def test_the_search_finds_the_reach_top_when_the_box_bottom_is_cut():
     opt = optimize(problem, 0.4)
     margin = problem.reach_margin(0.4, np.array([opt.step_length]), np.array([opt.com_height]))
     assert 0.0 <= margin[0] < 5e-7 and "geometry" in opt.binding
+
+
+def test_legs_that_can_stand_nowhere_are_refused_naming_the_leg_margin(
+    knee_locked_urdf, tmp_path, capsys
+):
+    """Knees locked to [0, 0.01] rad with the default leg margin: the legs can stand at no
+    z_c, so evaluate and optimize refuse before any work with one line naming leg_margin
+    and both reach figures (the shortest reach the knees allow is above the longest)."""
+    path = tmp_path / "locked.urdf"
+    path.write_text(knee_locked_urdf)
+    gait = ["--robot", str(path), "--speed", "0.4"]
+    for argv in (["evaluate", *gait, "--step-length", "0.1", "--com-height", "0.8"],
+                 ["optimize", *gait]):  # fmt: skip
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "leg_margin = 0.01 is invalid" in err, err
+        assert "Traceback" not in err
+    problem = Problem(Robot.from_urdf(knee_locked_urdf))
+    shortest, longest = problem.leg_reach()
+    assert shortest > longest

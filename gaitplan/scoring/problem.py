@@ -270,8 +270,27 @@ class Problem:
             lo, hi = max(lo, bottom), min(hi, top)
         return float(lo), float(hi)
 
+    def check_can_stand(self) -> None:
+        """Raise ParameterError naming the leg margin when the legs can stand at no z_c.
+
+        That happens when the knees' range keeps the legs longer than the margin
+        allows (a knee that can hardly bend, say): docs/model.md section 6.
+        """
+        lo, hi = self.com_height_range()
+        if not lo < hi:
+            shortest, longest = self.leg_reach()
+            raise ParameterError(
+                "leg_margin",
+                self.limits.leg_margin,
+                f"a margin at which the legs of {self.robot.model.name} can stand: their "
+                f"knees' range keeps |hip - ankle| >= {shortest:.4g} m with it, its longest "
+                f"reach is {longest:.4g} m",
+            )
+
     def check_com_height(self, com_height: float) -> None:
-        """Raise ParameterError naming ``com_height`` when the legs cannot stand at it."""
+        """Raise ParameterError naming ``com_height`` when the legs cannot stand at it (or
+        naming the leg margin when they can stand at no height, :meth:`check_can_stand`)."""
+        self.check_can_stand()
         lo, hi = self.com_height_range()
         if not lo < com_height <= hi:
             raise ParameterError(

@@ -124,8 +124,12 @@ def default_bounds(problem: Problem) -> Bounds:
     box's corner below); otherwise the same box relative to the robot: z_c from
     17 % of its standing range up to 6 mm above its reach, S up to twice its leg
     length.
+
+    Raises:
+        ParameterError: the legs can stand at no z_c (naming the leg margin).
     """
     paper = Bounds()
+    problem.check_can_stand()
     lo, hi = problem.com_height_range()
     if abs(hi - paper.com_height[1]) < 0.05 and lo < paper.com_height[0] + 0.1:
         return paper
