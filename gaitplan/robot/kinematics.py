@@ -59,6 +59,14 @@ Two paths compute the same maths:
   column i = [-w_i x (c - p_i); -w_i], exactly as the closed form.
 * ``method="auto"``: the same as ``"fast"`` (kept for compatibility).
 
+Joint limits (docs/model.md, "Joint position limits"): every path solves the
+knee-forward branch first (the knee-backward one where the knee's URDF range
+allows no forward bend, :func:`knee_branch`); a candidate whose angles leave the
+URDF's range is solved again on the other knee branch where the range allows it,
+and keeps that one if it stays inside at every sample. Angles are never clamped:
+a pose outside the range still reaches its sole, and the ``joint_position``
+constraint judges it.
+
 Closed form (paper's leg, canonical axes, angles theta = sign * q). With
 d = ankle - hip (world), hip yaw theta1 = 0 and
 
