@@ -886,7 +886,9 @@ def leg_motion(
 
     All inputs are world-frame arrays that broadcast to (..., N, 3): N samples in
     time along the second-to-last axis, any leading batch dimensions (e.g. K
-    candidate gaits). The trunk is upright, the sole flat.
+    candidate gaits). The trunk is upright, the sole flat. Each candidate (a row of
+    the leading dimensions) takes the knee branch that keeps its angles inside the
+    URDF's range where one does (module docstring, "Joint limits").
 
     Args:
         robot: The robot.
@@ -907,8 +909,8 @@ def leg_motion(
 
     Raises:
         UnreachablePoseError: the first sample the leg cannot reach (or, on the
-            numerical path, where Newton does not converge or lands on the
-            backward-knee branch).
+            numerical path, where Newton does not converge or lands on the other
+            knee branch than the one it was seeded on).
     """
     _check_method(method)
     leg = robot.leg(leg)
