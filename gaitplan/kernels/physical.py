@@ -15,9 +15,10 @@ the constraints of ``physical_constraints``), with the same formulas:
 3. per sample, the trunk placed so that the whole-body COM is the planned one:
    Newton on the three trunk coordinates with A = dc/dp_t, both legs by the
    closed-form IK to their soles (robot/kinematics.py), warm-started from the
-   previous sample's trunk offset, converged to 1e-11 m;
-4. qd and qdd from the sole and COM constraints (6x6 LU of each sole Jacobian,
-   A v_t and A a_t), the chain rates, the links' inertial wrenches, the total
+   previous sample's trunk offset carried by its rate and acceleration, converged
+   to 1e-11 m;
+4. qd and qdd from the sole and COM constraints (H = J^-1[:, :3] and the second
+   derivative from the closed form, A v_t and A a_t), the chain rates, the links' inertial wrenches, the total
    ground wrench, its split by the share, the multibody ZMP and each joint's
    torque tau_j = w_j . (moments of the links below j and of the ground wrench
    about p_j), all on fixed scratch arrays (no allocation per sample);
@@ -680,6 +681,7 @@ def _dynamics(
     mom,
     wrench,
     tau,
+    trunk,
 ):
     """Motion, wrenches and torques of one sample at the placed pose (module docstring, 4):
     qd, qdd, tau (2, 6) and the soles' ground wrenches (2, 6); returns the total ground
@@ -745,6 +747,12 @@ def _dynamics(
                 b1 -= m * accc[bb, 1]
                 b2 -= m * accc[bb, 2]
     at0, at1, at2 = _solve3(A, b0, b1, b2)
+    trunk[0] = vt0
+    trunk[1] = vt1
+    trunk[2] = vt2
+    trunk[3] = at0
+    trunk[4] = at1
+    trunk[5] = at2
     for leg in range(2):
         for j in range(6):
             qdd[leg, j] -= H[leg, j, 0] * at0 + H[leg, j, 1] * at1 + H[leg, j, 2] * at2
@@ -1015,7 +1023,9 @@ def score_batch(
     c_plan = np.empty(3)
     pt = np.empty(3)
     off1 = np.empty(3)
-    off2 = np.empty(3)
+    rate1 = np.zeros(3)
+    acc1 = np.zeros(3)
+    trunk = np.empty(6)
     sc = np.empty((2, 3, 6))
     R = np.empty((2, 6, 3, 3))
     P = np.empty((2, 6, 3))
@@ -1155,9 +1165,7 @@ def score_batch(
             lim_t[c] = 0.0
         for a in range(3):
             off1[a] = -scal[S_REF_COM + a]  # offset p_t - c_plan of the reference posture
-        n_hist = 0  # offsets known in this segment: off1 at t1, off2 at t2 < t1
-        t1 = t2 = 0.0
-        seg1 = -1
+        t1 = 0.0
         e = 0.0
         for j in range(nj):
             isq[j] = 0.0
@@ -1180,15 +1188,12 @@ def score_batch(
             vs[1, 2] = sw[3]
             acs[1, 0] = sw[4]
             acs[1, 2] = sw[5]
-            # Warm start: the trunk offset extrapolated linearly from the two samples before
-            # in this segment (the offset is continuous across a boundary, its rate is not).
-            if seg != seg1 and n_hist > 1:
-                n_hist = 1
+            # Warm start: the trunk offset p_t - c (off1 at the sample before) carried to t
+            # by its rate and acceleration there (v_t - c_dot, a_t - c_dd; at the first sample
+            # the reference posture's offset, as the numpy pipeline starts).
+            dt = t - t1 if i > 0 else 0.0
             for a in range(3):
-                o = off1[a]
-                if n_hist >= 2:
-                    o += (off1[a] - off2[a]) * ((t - t1) / (t1 - t2))
-                pt[a] = c_plan[a] + o
+                pt[a] = c_plan[a] + off1[a] + dt * (rate1[a] + 0.5 * dt * acc1[a])
             if not _place(
                 scal,
                 legf,
@@ -1247,6 +1252,7 @@ def score_batch(
                 mom,
                 wrench,
                 tau,
+                trunk,
             )
             # Constraints on the multibody wrenches.
             if need[MB_ZMP]:
@@ -1301,17 +1307,15 @@ def score_batch(
                 e += (t - t_prev) * (sup + sup_prev)
             sup_prev = sup
             t_prev = t
-            if n_hist == 0:
-                n_hist = 1
-            elif t != t1:
-                for a in range(3):
-                    off2[a] = off1[a]
-                t2 = t1
-                n_hist = 2
             for a in range(3):
                 off1[a] = pt[a] - c_plan[a]  # warm-starts the next sample
+            rate1[0] = trunk[0] - st[2]
+            rate1[1] = trunk[1] - st[3]
+            rate1[2] = trunk[2]
+            acc1[0] = trunk[3] - st[4]
+            acc1[1] = trunk[4] - st[5]
+            acc1[2] = trunk[5]
             t1 = t
-            seg1 = seg
         if not ok:
             out[k, STATUS] = UNREACHABLE
             continue
