@@ -130,3 +130,47 @@ def test_bad_drive_parameters_are_named(field, value):
 def test_bad_regeneration_efficiency_is_named():
     with pytest.raises(ParameterError, match="regeneration_efficiency"):
         BusParams(1.5)
+
+
+@pytest.mark.parametrize("K_b", [0.022, 0.03])
+def test_the_power_parts_add_up_and_each_is_its_physical_loss(K_b):
+    """The named parts of u i add up to it at every sample (any motion, a motor with K_b != K_t
+    too); each loss is what it names: the gear's is >= 0 and zero at eta_g = 1, the rotor's is
+    J_m n^2 qd qdd (scaled by K_b/K_t), Coulomb's tau_c |n qd| and viscous F_v (n qd)^2."""
+    _, tau, qd, qdd = _random_motion(seed=3)
+    motor = MotorParams(K_b=K_b, F_v=1e-5, eta_g=0.8, J_m=2e-5, tau_c=3e-3)
+    drive = dm.DriveParams.from_motors(motor, 12)
+    state = dm.drive_state(tau, qd, qdd, drive)
+    parts = dm.drive_power_parts(tau, qd, qdd, drive, state)
+    assert set(parts) == set(dm.DRIVE_TERMS)
+    np.testing.assert_allclose(sum(parts.values()), state.power, rtol=1e-12, atol=1e-9)
+    k, n = K_b / motor.K_t, motor.n
+    assert np.all(parts["gear"] >= -1e-12)
+    np.testing.assert_allclose(parts["rotor"], k * motor.J_m * n**2 * qd * qdd, rtol=1e-12)
+    np.testing.assert_allclose(parts["coulomb"], k * motor.tau_c * np.abs(n * qd), rtol=1e-12)
+    np.testing.assert_allclose(parts["viscous"], k * motor.F_v * (n * qd) ** 2, rtol=1e-12)
+    np.testing.assert_allclose(parts["heat"], motor.R_a * state.current**2, rtol=1e-12)
+    ideal = dm.DriveParams.from_motors(MotorParams(K_b=K_b, eta_g=1.0), 12)
+    p_ideal = dm.drive_power_parts(tau, qd, qdd, ideal, dm.drive_state(tau, qd, qdd, ideal))
+    np.testing.assert_allclose(p_ideal["gear"], 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("model", ["physical", "paper"])
+def test_a_results_energy_breakdown_adds_up_and_survives_its_file(model, tmp_path):
+    """An evaluated step's per-joint parts (heat, mechanical, viscous, gear, rotor, Coulomb)
+    add up to each joint's energy; under the paper's model the drive's extra parts are zero;
+    the .npz keeps them."""
+    from gaitplan.scoring.options import ModelOptions
+    from gaitplan.scoring.problem import EvalResult, Problem
+
+    r = Problem(options=ModelOptions(model=model)).evaluate(0.4, 0.12, 0.83)
+    parts = [r.joint_heat, r.joint_mechanical, r.joint_viscous, r.joint_gear, r.joint_rotor,
+             r.joint_coulomb]  # fmt: skip
+    np.testing.assert_allclose(sum(parts), r.joint_energy, rtol=1e-12, atol=1e-9)
+    if model == "paper":
+        assert not r.joint_gear.any() and not r.joint_coulomb.any() and not r.joint_rotor.any()
+    else:
+        assert r.joint_gear.sum() > 0 and r.joint_coulomb.sum() > 0
+    back = EvalResult.load(r.save(tmp_path / "r.npz"))
+    np.testing.assert_array_equal(back.joint_coulomb, r.joint_coulomb)
+    assert set(r.summary()["joint_energy_J"]["left_knee"]) >= {"gear", "rotor", "coulomb"}

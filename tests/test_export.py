@@ -1,10 +1,14 @@
-"""`gaitplan export`: a walk of N steps at a controller rate (issue 12, item 6).
+"""`gaitplan export`: a walk of N steps at a controller rate (issue 12, item 6), under both
+models.
 
 Checked against properties, not against the code's own numbers: a uniform strictly
 increasing clock; continuity of positions and joint angles at every sample (step joins
-included) within the distance the sampled speed covers in one period of the rate;
-the mirror symmetry between a step and the next; q_full placing, by Pinocchio's own
-forward kinematics, the soles and the trunk COM where the export says they are.
+included) within the distance the sampled speed covers in one period of the rate, and of
+torques, wrenches and currents across the step joins (mid double support, where nothing
+jumps); the mirror symmetry between a step and the next; q_full placing, by Pinocchio's own
+forward kinematics and centre of mass, the soles and the COM where the export says they
+are; the ground forces carrying the whole robot (Newton); the CSV's header that of
+``evaluate --csv``.
 """
 
 import csv
@@ -16,20 +20,37 @@ import pytest
 
 from gaitplan.cli import main
 from gaitplan.export import controller_walk
-from gaitplan.robot.biped import load_paper_robot
+from gaitplan.robot.biped import Robot, load_paper_robot
+from gaitplan.robot.urdf import paper_biped_urdf
+from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.problem import Problem
 
 GAIT = ["--speed", "0.4", "--step-length", "0.3", "--com-height", "0.65"]
 RATE = 500.0
+MODELS = ("physical", "paper")
+
+
+def _load(folder):
+    with np.load(folder / "walk.npz") as z:
+        return {k: z[k] for k in z.files}
+
+
+@pytest.fixture(scope="module", params=MODELS)
+def exported(request, tmp_path_factory):
+    out = tmp_path_factory.mktemp(f"exp_{request.param}") / "walk"
+    argv = ["export", *GAIT, "--model", request.param, "--steps", "4", "--rate", str(RATE),
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    return out, _load(out)
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory):
-    out = tmp_path_factory.mktemp("exp") / "walk"
-    assert main(["export", *GAIT, "--steps", "4", "--rate", str(RATE), "--out", str(out)]) == 0
-    with np.load(out / "walk.npz") as z:
-        arrays = {k: z[k] for k in z.files}
-    return out, arrays
+def legs_with_mass():
+    """The paper's robot with Winter's leg segments under the physical model, and a walk."""
+    robot = Robot.from_urdf(paper_biped_urdf(anthropometric=True))
+    problem = Problem(robot=robot, options=ModelOptions(model="physical"))
+    result = problem.evaluate(0.4, 0.3, 0.65)
+    return problem, controller_walk(result, problem, n_steps=3, rate=400.0)
 
 
 def test_the_clock_is_uniform_and_strictly_increasing(exported):
@@ -56,6 +77,19 @@ def test_positions_and_joint_angles_are_continuous_everywhere(exported):
     assert len(joins) == 3  # 4 steps
 
 
+def test_torques_wrenches_and_currents_do_not_jump_where_steps_join(exported):
+    """A step ends in mid double support, where the model has no boundary: across each join
+    the torques, the ground wrenches and the motor currents change by no more than twice the
+    larger of the changes just before and just after (a mirroring slip would jump)."""
+    _, a = exported
+    joins = np.flatnonzero(np.diff(a["step"]))
+    for name in ("tau", "wrench_left", "wrench_right", "current", "qd", "qdd"):
+        d = np.abs(np.diff(a[name], axis=0))
+        for i in joins:
+            around = np.maximum(d[i - 1], d[i + 1])
+            assert np.all(d[i] <= 2.0 * around + 1e-9), (name, i)
+
+
 def test_each_step_mirrors_the_previous_one(exported):
     """Step k+1 is step k mirrored (y -> -y, legs swapped) and moved by S and T: the right
     leg's pitch joints then equal the left leg's, its roll and yaw the left's negated."""
@@ -72,8 +106,13 @@ def test_each_step_mirrors_the_previous_one(exported):
 
 
 def test_q_full_puts_the_soles_and_the_com_where_the_export_says(exported):
-    """Pinocchio's forward kinematics of q_full (free-flyer root, Pinocchio's order)."""
-    _, a = exported
+    """Pinocchio's forward kinematics of q_full (free-flyer root, Pinocchio's order), and its
+    centre of mass (pin.centerOfMass) on the CSV's COM to 1e-9 m."""
+    out, a = exported
+    table = np.loadtxt(out / "walk.csv", delimiter=",", skiprows=1)
+    with open(out / "walk.csv", newline="") as f:
+        header = next(csv.reader(f))
+    csv_com = table[:, [header.index(c) for c in ("com_x", "com_y", "com_z")]]
     robot = load_paper_robot()
     model, data = robot.model, robot.model.createData()
     assert a["q_full"].shape[1] == model.nq
@@ -87,27 +126,81 @@ def test_q_full_puts_the_soles_and_the_com_where_the_export_says(exported):
                                        atol=1e-7)  # fmt: skip
         np.testing.assert_allclose(data.oMf[robot.com_frame].translation, a["com"][row],
                                    atol=1e-9)  # fmt: skip
+        np.testing.assert_allclose(pin.centerOfMass(model, data, q), csv_com[row], atol=1e-9)
 
 
-def test_the_csv_has_the_step_csvs_columns_and_the_npz_values(exported):
+def test_legs_with_mass_the_whole_body_com_of_q_full_is_the_planned_com(legs_with_mass):
+    """With massive legs (the anthropometric paper robot, physical model) the trunk is placed
+    so that Pinocchio's whole-body COM of every q_full row is the walk's COM to 1e-9 m, and
+    the soles are where the walk says."""
+    problem, walk = legs_with_mass
+    robot = problem.robot
+    model, data = robot.model, robot.model.createData()
+    for row in range(len(walk.t)):
+        q = walk.q_full[row]
+        np.testing.assert_allclose(pin.centerOfMass(model, data, q), walk.com[row], atol=1e-9)
+    for row in range(0, len(walk.t), 37):
+        pin.framesForwardKinematics(model, data, walk.q_full[row])
+        for side in ("left", "right"):
+            fid = robot.legs[side].sole_frame
+            np.testing.assert_allclose(data.oMf[fid].translation,
+                                       getattr(walk, f"{side}_sole")[row], atol=1e-7)  # fmt: skip
+
+
+def test_legs_with_mass_the_ground_carries_the_whole_robot(legs_with_mass):
+    """Newton on the whole robot: the two ground forces add up to m (c'' + g), c the
+    whole-body COM, at every sample of every step (the wrenches are solved in world axes,
+    the left foot's share whichever foot is the left one); each foot's vertical force is
+    >= 0 and the foot in the air carries nothing."""
+    problem, walk = legs_with_mass
+    m = problem.robot.mass
+    total = walk.wrench_left[:, :3] + walk.wrench_right[:, :3]
+    expected = m * (walk.com_acc + np.array([0.0, 0.0, problem.gravity]))
+    np.testing.assert_allclose(total, expected, atol=1e-8 * m * problem.gravity)
+    for side, share in (("left", walk.w_support), ("right", 1.0 - walk.w_support)):
+        f = getattr(walk, f"wrench_{side}")
+        assert np.all(f[:, 2] >= -1e-9)
+        assert np.all(np.abs(f[share == 0.0]) <= 1e-9)
+
+
+def test_legs_with_mass_joint_speeds_are_the_rate_of_the_joint_angles(legs_with_mass):
+    """qd is the time derivative of q on the controller grid (central differences, error
+    bounded by dt times the largest qdd), at step joins too."""
+    _, walk = legs_with_mass
+    dt = 1 / walk.rate
+    fd = (walk.q[2:] - walk.q[:-2]) / (2 * dt)
+    bound = dt * np.abs(walk.qdd).max(axis=0) + 1e-9
+    assert np.all(np.abs(fd - walk.qd[1:-1]) <= bound)
+
+
+def test_the_csv_has_the_columns_of_evaluate_csv_and_the_npz_values(exported, tmp_path):
+    """walk.csv's header is exactly that of ``evaluate --csv`` under the same model (the
+    physical columns included); its columns hold the .npz's arrays."""
     out, a = exported
+    meta = json.loads(str(a["meta"]))
+    step_csv = tmp_path / "step.csv"
+    assert main(["evaluate", *GAIT, "--model", meta["model"], "--csv", str(step_csv)]) == 0
+    with open(step_csv, newline="") as f:
+        step_header = next(csv.reader(f))
     with open(out / "walk.csv", newline="") as f:
         header = next(csv.reader(f))
-    step = Problem().evaluate(0.4, 0.3, 0.65).csv_columns()
-    # the step CSV's columns up to the physical model's (the export is the lumped model's)
-    assert header == step[: step.index("base_x")]
+    assert header == step_header
     table = np.loadtxt(out / "walk.csv", delimiter=",", skiprows=1)
+    assert np.isfinite(table).all()
     np.testing.assert_array_equal(table[:, 0], a["t"])
     np.testing.assert_array_equal(table[:, header.index("q_left_knee")], a["q"][:, 3])
-    meta = json.loads(str(a["meta"]))
+    np.testing.assert_array_equal(table[:, header.index("f_right_z")], a["wrench_right"][:, 2])
+    np.testing.assert_array_equal(table[:, header.index("i_left_knee")], a["current"][:, 3])
     assert meta["q_full_names"][:1] == ["left_hip_yaw"] and meta["rate"] == RATE
 
 
-def test_the_first_step_agrees_with_the_evaluated_step():
+@pytest.mark.parametrize("model", MODELS)
+def test_the_first_step_agrees_with_the_evaluated_step(model):
     """On step 0 the resampled walk passes through the evaluated step: at the controller
     sample nearest each evaluated sample, q agrees within qd times the time between them."""
-    result = Problem().evaluate(0.4, 0.3, 0.65)
-    walk = controller_walk(result, load_paper_robot(), n_steps=1, rate=2000.0)
+    problem = Problem(options=ModelOptions(model=model))
+    result = problem.evaluate(0.4, 0.3, 0.65)
+    walk = controller_walk(result, problem, n_steps=1, rate=2000.0)
     idx = np.searchsorted(walk.t, result.t).clip(0, len(walk.t) - 1)
     gap = np.abs(walk.t[idx] - result.t)[:, None]
     bound = np.abs(result.qd).max(axis=0) * gap + 1e-6
@@ -115,13 +208,16 @@ def test_the_first_step_agrees_with_the_evaluated_step():
 
 
 def test_a_saved_result_exports_the_same_walk(tmp_path, exported):
+    """A saved result is exported under the problem its settings record: the same walk."""
     _, a = exported
+    model = json.loads(str(a["meta"]))["model"]
     npz = tmp_path / "step.npz"
-    assert main(["evaluate", *GAIT, "--save", str(npz)]) == 0
+    assert main(["evaluate", *GAIT, "--model", model, "--save", str(npz)]) == 0
     out = tmp_path / "from_file"
     assert main(["export", str(npz), "--steps", "4", "--rate", str(RATE), "--out", str(out)]) == 0
     with np.load(out / "walk.npz") as z:
-        np.testing.assert_array_equal(z["q_full"], a["q_full"])
+        for name in ("q_full", "tau", "current", "wrench_left"):
+            np.testing.assert_array_equal(z[name], a[name])
 
 
 def test_export_refuses_bad_input_in_one_line(tmp_path, capsys):

@@ -21,9 +21,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="a walk of N steps at a controller rate: DIR/walk.csv and DIR/walk.npz",
         description="Build a walk of N steps from one gait (the options of evaluate, or a "
         "saved result .npz) by the mirror symmetry of the model, resampled at the "
-        "controller rate, and write DIR/walk.csv (the step CSV's columns) and DIR/walk.npz "
-        "(the same arrays and q_full, the whole-body configuration in Pinocchio's order for "
-        "the robot with a free-flyer root).",
+        "controller rate, and write DIR/walk.csv (the step CSV's columns, the physical "
+        "model's included) and DIR/walk.npz (the same arrays and q_full, the whole-body "
+        "configuration in Pinocchio's order for the robot with a free-flyer root). A saved "
+        "result is exported under its own problem (the settings it records).",
     )
     p.add_argument(
         "result", nargs="?", help="a saved result (.npz from evaluate --save or run_opt.py)"
@@ -71,24 +72,30 @@ def _run_export(args: argparse.Namespace) -> int:
         )
     _check_out(out)
     if args.result is not None:
+        from gaitplan.scoring.provenance import problem_from_settings
+
         result = EvalResult.load(args.result)
-        description = description_from_args(args)
-        robot = description.load()
-        check_sole(description, robot)
-        if result.robot_name != robot.model.name:
+        if args.robot is not None:
+            description = description_from_args(args)
+            robot = description.load()
+            check_sole(description, robot)
+            if result.robot_name != robot.model.name:
+                raise ResultFileError(
+                    args.result,
+                    f"was computed for robot {result.robot_name!r}, not {robot.model.name!r}",
+                )
+        if not result.settings:
             raise ResultFileError(
                 args.result,
-                f"was computed for robot {result.robot_name!r}, not {robot.model.name!r} "
-                "(give its --robot)",
+                "records no settings of its problem (a file of the first format): export "
+                "from its gait options instead",
             )
-        kinematics = result.options.kinematics
+        problem = problem_from_settings(result.settings)
     else:
         problem = problem_from_args(args)
         problem.check_com_height(args.com_height)
         result = problem.evaluate(args.speed, args.step_length, args.com_height)
-        robot, kinematics = problem.robot, problem.options.kinematics
-    walk = controller_walk(result, robot, n_steps=args.steps, rate=args.rate,
-                           kinematics=kinematics)  # fmt: skip
+    walk = controller_walk(result, problem, n_steps=args.steps, rate=args.rate)
     out.mkdir(parents=True, exist_ok=True)
     report_written(walk.write(out), args)
     return 0

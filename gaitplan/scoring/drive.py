@@ -122,6 +122,45 @@ def drive_state(tau: np.ndarray, qd: np.ndarray, qdd: np.ndarray, drive: DrivePa
     )
 
 
+#: The named parts of a drive's electrical energy (:func:`drive_power_parts`).
+DRIVE_TERMS = ("heat", "mechanical", "gear", "rotor", "coulomb", "viscous")
+
+
+def drive_power_parts(
+    tau: np.ndarray, qd: np.ndarray, qdd: np.ndarray, drive: DriveParams, state: DriveState
+) -> dict[str, np.ndarray]:
+    """The electrical power u i of every joint split into named parts [W], each (..., N, J).
+
+    With k = K_b / K_t (1 for a motor in SI units), u i = R_a i^2 + k omega_m tau_m and
+    omega_m tau_m = tau qd + (gear loss) + J_m n^2 qd qdd + tau_c |omega_m| + F_v omega_m^2:
+
+    - ``heat``: R_a i^2 (copper loss);
+    - ``mechanical``: k tau qd (the power delivered to the joint);
+    - ``gear``: k (omega_m tau_load - tau qd) >= 0, tau_load the gear's input torque
+      (tau qd (1/eta_g - 1) driving, tau qd (eta_g - 1) braking);
+    - ``rotor``: k J_m n^2 qd qdd (the rotor's kinetic energy; zero over a periodic step);
+    - ``coulomb``: k tau_c |omega_m| (a moving joint);
+    - ``viscous``: k F_v omega_m^2.
+
+    They add up to ``state.power`` to round-off (the same masks as :func:`drive_state`).
+    """
+    tau, qd, qdd = (np.asarray(a, dtype=float) for a in (tau, qd, qdd))
+    n, k = drive.n, drive.K_b / drive.K_t
+    omega_m = state.omega_m
+    moving = np.abs(qd) > QD_TOLERANCE
+    driving = (tau * qd >= 0.0) | ~moving
+    load = np.where(driving, tau / (n * drive.eta_g), tau * (drive.eta_g / n))
+    mech = tau * qd
+    return {
+        "heat": drive.R_a * state.current**2,
+        "mechanical": k * mech,
+        "gear": k * (omega_m * load - mech),
+        "rotor": k * drive.J_m * n**2 * qd * qdd,
+        "coulomb": k * drive.tau_c * np.where(moving, np.abs(omega_m), 0.0),
+        "viscous": k * drive.F_v * omega_m**2,
+    }
+
+
 def supply_power(power: np.ndarray, bus: BusParams, regeneration: bool = True) -> np.ndarray:
     """Power drawn from the supply [W], (..., N), from the joints' powers (..., N, J).
 

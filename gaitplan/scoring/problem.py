@@ -44,7 +44,7 @@ from gaitplan.model.params import (
     Limits,
     MotorParams,
 )
-from gaitplan.model.pattern import GaitBatch
+from gaitplan.model.pattern import GaitBatch, StepSamples
 from gaitplan.model.swing import swing_foot, swing_foot_acceleration
 from gaitplan.robot.biped import Robot, load_paper_robot
 from gaitplan.robot.kinematics import leg_motion
@@ -333,10 +333,20 @@ class Problem:
             gravity=self.gravity,
         )
 
-    def pattern_step(self, gaits: GaitBatch) -> PatternStep:
-        """Pattern, world-frame COM and sole trajectories, leg force and share of K gaits."""
+    def pattern_step(self, gaits: GaitBatch, times: np.ndarray | None = None) -> PatternStep:
+        """Pattern, world-frame COM and sole trajectories, leg force and share of K gaits.
+
+        Sampled on the model's grid (section 1), or at ``times`` (K, N) [s] within the step
+        (a time at a phase boundary takes the right limit; the controller export's grid).
+        """
         pattern = make_pattern(self.options.method, gaits, self.foot)
-        smp = pattern.sample(self.options.n_samples)
+        if times is None:
+            smp = pattern.sample(self.options.n_samples)
+        else:
+            t = np.asarray(times, dtype=float)
+            seg = pattern.segment(t)
+            smp = StepSamples(t=t, seg=seg, phase=pattern.phase_of_segment(seg),
+                              state=pattern.state(t))  # fmt: skip
         st = smp.state
         k, n = smp.t.shape
         zc = np.broadcast_to(gaits.com_height, (k, n))
@@ -565,11 +575,12 @@ class Problem:
         st = step.state
         step = self._with_body(step)
         if self.physical:
-            energy = _drive_energy(step, self.drive)
+            energy, losses = _drive_energy(step, self.drive)
             power = step.drive.power[0]
-        else:
+        else:  # the paper's motor model has none of the drive's other losses
             energy = step_energy(step.t, step.tau, step.qd, self.coeffs, self.options.regeneration)
             power = sum(p[0] for p in joint_power(step.tau, step.qd, self.coeffs))
+            losses = dict.fromkeys(("gear", "rotor", "coulomb"), np.zeros_like(energy.total))
         extras = self._physical_outputs(step, run.results)
         cons = {
             c.name: ConstraintSummary(
@@ -608,6 +619,9 @@ class Problem:
             joint_mechanical=energy.mechanical[0],
             joint_viscous=energy.viscous[0],
             joint_energy=energy.total[0],
+            joint_gear=losses["gear"][0],
+            joint_rotor=losses["rotor"][0],
+            joint_coulomb=losses["coulomb"][0],
             t=step.t[0],
             phase=step.phase[0],
             com=step.com[0],
@@ -703,11 +717,15 @@ def _limit_entry(result: ConstraintResult | None, enforced: bool) -> dict:
     }
 
 
-def _drive_energy(step: MotionStep, drive: drives.DriveParams) -> JointEnergy:
-    """Per-joint energies of one step under the physical model [J], (K, J).
+def _drive_energy(
+    step: MotionStep, drive: drives.DriveParams
+) -> tuple[JointEnergy, dict[str, np.ndarray]]:
+    """Per-joint energies of one step under the physical model [J], (K, J) each.
 
-    heat: the integral of R_a i^2; mechanical: of tau qd; viscous: the drive's
-    other losses (gear, Coulomb and viscous friction, rotor inertia); total: of u i.
+    The integrals of the parts of :func:`gaitplan.scoring.drive.drive_power_parts`:
+    heat (R_a i^2), mechanical (k tau qd), viscous (k F_v omega_m^2) and total (u i) in
+    the :class:`JointEnergy`; the other losses, gear, rotor and coulomb, in the dict.
+    The parts add up to the total to round-off.
     """
     t = step.t
 
@@ -715,11 +733,13 @@ def _drive_energy(step: MotionStep, drive: drives.DriveParams) -> JointEnergy:
         return integrate(np.swapaxes(x, -1, -2), t[:, None, :])
 
     d = step.drive
-    heat = integral(drive.R_a * d.current**2)
-    mechanical = integral(step.tau * step.qd)
-    total = integral(d.power)
-    return JointEnergy(heat=heat, mechanical=mechanical, viscous=total - heat - mechanical,
-                       total=total)  # fmt: skip
+    parts = {
+        name: integral(p)
+        for name, p in drives.drive_power_parts(step.tau, step.qd, step.body.qdd, drive, d).items()
+    }
+    energy = JointEnergy(heat=parts["heat"], mechanical=parts["mechanical"],
+                         viscous=parts["viscous"], total=integral(d.power))  # fmt: skip
+    return energy, {name: parts[name] for name in ("gear", "rotor", "coulomb")}
 
 
 #: gaitplan.robot.urdf.ROBOT_NAME (not imported from there: that module needs yourdfpy).

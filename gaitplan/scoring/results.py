@@ -171,6 +171,11 @@ class EvalResult:
     a_full: np.ndarray = field(default_factory=_empty)  # (N, nv) [m/s^2, rad/s^2]
     limits: dict = field(default_factory=dict)  # name -> {ok, worst, limit, enforced}
     joints: dict = field(default_factory=dict)  # joint -> quantity -> {value, limit, margin}
+    # the drive's losses besides heat and viscous friction (docs/model.md, "Physical model":
+    # drives), per joint [J]; zero under the paper's model, empty in files of earlier formats
+    joint_gear: np.ndarray = field(default_factory=_empty)  # (12,) gear loss [J]
+    joint_rotor: np.ndarray = field(default_factory=_empty)  # (12,) rotor kinetic energy [J]
+    joint_coulomb: np.ndarray = field(default_factory=_empty)  # (12,) Coulomb friction [J]
 
     @property
     def period(self) -> float:
@@ -217,6 +222,11 @@ class EvalResult:
                     "heat": json_number(self.joint_heat[i]),
                     "mechanical": json_number(self.joint_mechanical[i]),
                     "viscous": json_number(self.joint_viscous[i]),
+                    **{
+                        term: json_number(getattr(self, f"joint_{term}")[i])
+                        for term in ("gear", "rotor", "coulomb")
+                        if getattr(self, f"joint_{term}").size
+                    },
                 }
                 for i, name in enumerate(self.joint_names)
             },
@@ -257,17 +267,7 @@ class EvalResult:
 
     def csv_columns(self) -> list[str]:
         """Column names of :meth:`to_csv`."""
-        cols = ["t", "com_x", "com_y", "com_z", "com_vx", "com_vy", "com_ax", "com_ay"]
-        cols += ["zmp_x", "zmp_y", "left_sole_x", "left_sole_y", "left_sole_z"]
-        cols += ["right_sole_x", "right_sole_y", "right_sole_z", "w_support"]
-        for prefix in ("q", "qd", "tau"):
-            cols += [f"{prefix}_{j}" for j in self.joint_names]
-        cols += ["base_x", "base_y", "base_z", "zmp_mb_x", "zmp_mb_y"]
-        for side in ("left", "right"):
-            cols += [f"{k}_{side}_{a}" for k in ("f", "m") for a in "xyz"]
-        for prefix in ("qdd", "i", "u"):
-            cols += [f"{prefix}_{j}" for j in self.joint_names]
-        return cols
+        return step_csv_columns(self.joint_names)
 
     def csv_table(self) -> np.ndarray:
         """The sampled step as an (N, columns) array in the order of :meth:`csv_columns`."""
@@ -313,6 +313,21 @@ class EvalResult:
         return atomic_write(path, write)
 
 
+def step_csv_columns(joint_names: Sequence[str]) -> list[str]:
+    """The step CSV's column names for these joints (README, "Command line"; a contract)."""
+    cols = ["t", "com_x", "com_y", "com_z", "com_vx", "com_vy", "com_ax", "com_ay"]
+    cols += ["zmp_x", "zmp_y", "left_sole_x", "left_sole_y", "left_sole_z"]
+    cols += ["right_sole_x", "right_sole_y", "right_sole_z", "w_support"]
+    for prefix in ("q", "qd", "tau"):
+        cols += [f"{prefix}_{j}" for j in joint_names]
+    cols += ["base_x", "base_y", "base_z", "zmp_mb_x", "zmp_mb_y"]
+    for side in ("left", "right"):
+        cols += [f"{k}_{side}_{a}" for k in ("f", "m") for a in "xyz"]
+    for prefix in ("qdd", "i", "u"):
+        cols += [f"{prefix}_{j}" for j in joint_names]
+    return cols
+
+
 #: Arrays of the physical model (absent from files of formats 1 and 2).
 _PHYSICAL_ARRAYS = (
     "qdd",
@@ -326,6 +341,9 @@ _PHYSICAL_ARRAYS = (
     "q_full",
     "v_full",
     "a_full",
+    "joint_gear",
+    "joint_rotor",
+    "joint_coulomb",
 )
 #: The physical arrays in the CSV, after the paper's columns, with their column counts.
 _CSV_PHYSICAL = (
