@@ -103,6 +103,60 @@ def fair_loop(problem: Problem, speed: float, step_length: float, com_height: fl
     return run
 
 
+def physical_fair_loop(problem: Problem, speed: float, step_length: float, com_height: float):
+    """A function running the fair per-sample Pinocchio loop of the physical model; it returns MSR.
+
+    The whole-body motion (q, v, a of the free-flyer robot, Pinocchio's order) comes
+    from the fast path's ``problem.evaluate``, outside the timed function, as the paper
+    loop takes q from the closed form. Per sample: one ``pin.rnea(q, v, a)`` (the
+    generalised forces; its base rows are the total ground wrench, which the soles share:
+    all on the support sole in SSP, w and 1 - w about the COM in DSP), one
+    ``computeJointJacobians`` (with the joint placements), and per sole its frame Jacobian
+    (LOCAL_WORLD_ALIGNED) for tau = rnea[legs] - sum J^T f. Then the drive model (docs/model.md,
+    "Physical model"), the bus and the integral, vectorised over the samples.
+    """
+    from gaitplan.model.pattern import SSP
+    from gaitplan.scoring.drive import drive_state, step_energy
+
+    r = problem.evaluate(speed, step_length, com_height)
+    robot = problem.robot
+    model = pin.Model(robot.model)
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -problem.gravity, 0.0, 0.0, 0.0]))
+    data = model.createData()
+    idx_v = np.array([model.joints[model.getJointId(j)].idx_v for j in r.joint_names])
+    soles = [(f, model.frames[f].parentJoint, model.frames[f].placement)
+             for f in (robot.legs[n].sole_frame for n in ("left", "right"))]  # fmt: skip
+    shares = np.where(r.phase == SSP, 1.0, r.w_support)
+    q_full, v_full, a_full, com = r.q_full, r.v_full, r.a_full, r.com
+    n = r.t.size
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    drive, bus, regeneration = problem.drive, problem.bus, problem.options.regeneration
+
+    def run() -> float:
+        tau = np.empty((n, idx_v.size))
+        for k in range(n):
+            gen = pin.rnea(model, data, q_full[k], v_full[k], a_full[k]).copy()
+            pin.computeJointJacobians(model, data, q_full[k])  # and the joint placements
+            root = data.oMi[1]
+            f_w = root.rotation @ gen[:3]
+            m_o = root.rotation @ gen[3:6] + np.cross(root.translation, f_w)
+            n_com = m_o - np.cross(com[k], f_w)
+            split = zip(soles, (shares[k], 1.0 - shares[k]), strict=True)
+            for (frame, joint, placement), share in split:
+                s_pos = (data.oMi[joint] * placement).translation
+                f_g = share * f_w
+                n_g = share * n_com + np.cross(com[k] - s_pos, f_g)
+                J = pin.getFrameJacobian(model, data, frame, LWA)
+                gen -= J.T @ np.concatenate([f_g, n_g])
+            tau[k] = gen[idx_v]
+        qd, qdd = v_full[:, idx_v], a_full[:, idx_v]
+        power = drive_state(tau, qd, qdd, drive).power
+        energy = step_energy(r.t, power, bus, regeneration)
+        return float(specific_resistance(energy, robot.mass, problem.gravity, step_length))
+
+    return run
+
+
 def bench_candidates(batch: int, repeat: int) -> dict:
     fast = Problem(options=ModelOptions(model="paper"))
     ref = Problem(fast.robot, options=ModelOptions(kinematics="reference", model="paper"))
@@ -218,10 +272,11 @@ def bench_fused(batch: int, repeat: int) -> dict:
 
 def bench_physical(batch: int, repeat: int) -> dict:
     """Per-candidate time under the physical model (whole-body dynamics, drives, limits),
-    through its fused kernel (gaitplan/kernels/physical.py): batched, the paper's robot
-    (massless legs) and Talos (legs with mass); Talos alone; Talos on the per-sample
-    Pinocchio reference of the dynamics (``kinematics="reference"``: Newton IK, rnea and
-    frame Jacobians per sample), its speedup against that and its MSR agreement."""
+    through its fused kernel (gaitplan/kernels/physical.py): the paper's robot (massless
+    legs) batched, and Talos (legs with mass) batched and alone, against the physical fair
+    per-sample Pinocchio loop (:func:`physical_fair_loop`, its MSR asserted equal to the
+    fast path's to 1e-9) and the per-sample reference of the dynamics
+    (``kinematics="reference"``: Newton IK, rnea and frame Jacobians per sample)."""
     from gaitplan.robot.descriptions import builtin_robots
 
     paper = Problem()
@@ -233,31 +288,45 @@ def bench_physical(batch: int, repeat: int) -> dict:
     _, hi = talos.com_height_range()
     St = rng.uniform(0.1, 0.4, batch)
     zt = rng.uniform(hi - 0.2, hi - 0.05, batch)
-    a, b = talos.score(0.5, St[:2], zt[:2]).msr, ref.score(0.5, St[:2], zt[:2]).msr
-    batched = _median_ms(lambda: talos.score(0.5, St, zt), max(3, repeat // 3), per=batch)
-    reference = _median_ms(lambda: ref.score(0.5, St[:1], zt[:1]), 1)
+    V = 0.5
+    a, b = talos.score(V, St[:2], zt[:2]).msr, ref.score(V, St[:2], zt[:2]).msr
+    loops = [physical_fair_loop(talos, V, St[i], zt[i]) for i in range(2)]
+    fair = float(max(abs(loop() - m) / m for loop, m in zip(loops, a, strict=True)))
+    if not fair <= FAIR_LOOP_RTOL:
+        raise AssertionError(f"physical fair loop MSR differs from the fast path's by {fair:.1e}")
+    batched = _median_ms(lambda: talos.score(V, St, zt), max(3, repeat // 3), per=batch)
+    single = _median_ms(lambda: talos.score(V, St[:1], zt[:1]), repeat)
+    fair_ms = _median_ms(loops[0], max(3, repeat // 10))
+    reference = _median_ms(lambda: ref.score(V, St[:1], zt[:1]), 1)
     return {
         "physical_candidate_ms": _median_ms(lambda: paper.score(0.4, S, z), repeat, per=batch),
         "physical_talos_candidate_ms": batched,
-        "physical_talos_single_candidate_ms": _median_ms(
-            lambda: talos.score(0.5, St[:1], zt[:1]), repeat
-        ),
+        "physical_talos_single_candidate_ms": single,
+        "physical_talos_fair_loop_candidate_ms": fair_ms,
+        "physical_talos_speedup": fair_ms / batched,
+        "physical_talos_speedup_single": fair_ms / single,
+        "physical_talos_fair_loop_vs_fast_max_rel_msr_diff": fair,
         "physical_talos_reference_candidate_ms": reference,
-        "physical_talos_speedup": reference / batched,
+        "physical_talos_speedup_vs_reference": reference / batched,
         "physical_talos_vs_reference_max_rel_msr_diff": float(np.max(np.abs(a - b) / b)),
     }
 
 
-def bench_main_job() -> float:
+def bench_main_job(model: str, runs: int) -> list[float]:
+    """Wall times [s] of ``runs`` runs of the main job (``scripts/run_opt.py --model MODEL``,
+    its other defaults), each a fresh process writing to a temporary folder."""
     script = Path(__file__).with_name("run_opt.py")
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        subprocess.run(
-            [sys.executable, str(script), "--out", tmp, "--quiet"],
-            check=True,
-            stdout=subprocess.DEVNULL,
-        )
-        return time.perf_counter() - t0
+    times = []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            subprocess.run(
+                [sys.executable, str(script), "--out", tmp, "--quiet", "--model", model],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
+            times.append(time.perf_counter() - t0)
+    return times
 
 
 # -- design sweeps (gaitplan sweep): Dask against the process pool ---------------------------
@@ -332,6 +401,9 @@ def main(argv=None) -> int:
     p.add_argument("--batch", type=int, default=40, help="candidates per batched call")
     p.add_argument("--repeat", type=int, default=30, help="timed repetitions")
     p.add_argument("--no-main-job", action="store_true", help="skip timing the main job")
+    p.add_argument(
+        "--main-job-runs", type=int, default=3, help="runs of each main job (the median is kept)"
+    )
     p.add_argument("--no-sweep", action="store_true", help="skip the design-sweep executors")
     args = p.parse_args(argv)
     out = bench_candidates(args.batch, args.repeat)
@@ -339,7 +411,10 @@ def main(argv=None) -> int:
     out.update(bench_fused(args.batch, args.repeat))
     out.update(bench_physical(args.batch, args.repeat))
     if not args.no_main_job:
-        out["main_job_s"] = bench_main_job()
+        for key, model in (("main_job_s", "physical"), ("main_job_paper_s", "paper")):
+            runs = bench_main_job(model, args.main_job_runs)
+            out[key] = statistics.median(runs)
+            out[f"{key}_runs"] = runs
     if not args.no_sweep:
         out.update(bench_sweep())
     if args.json:
@@ -377,8 +452,19 @@ def main(argv=None) -> int:
             f"(paper robot), {out['physical_talos_candidate_ms']:.3f} ms (Talos; MSR agrees with "
             f"the per-sample dynamics to {out['physical_talos_vs_reference_max_rel_msr_diff']:.1e})"
         )
+        print(
+            f"physical model, Talos alone: {out['physical_talos_single_candidate_ms']:.3f} ms; "
+            f"fair per-sample Pinocchio loop {out['physical_talos_fair_loop_candidate_ms']:.1f} ms"
+            f" (MSR agrees to {out['physical_talos_fair_loop_vs_fast_max_rel_msr_diff']:.1e}): "
+            f"speedup {out['physical_talos_speedup']:.0f}x batched, "
+            f"{out['physical_talos_speedup_single']:.0f}x alone"
+        )
         if "main_job_s" in out:
-            print(f"main job (scripts/run_opt.py, defaults): {out['main_job_s']:.2f} s wall")
+            print(
+                f"main job (scripts/run_opt.py), median of {len(out['main_job_s_runs'])} runs: "
+                f"{out['main_job_s']:.2f} s wall (physical, the default), "
+                f"{out['main_job_paper_s']:.2f} s (--model paper)"
+            )
         if "sweep_rows" in out:
             _print_sweep(out)
     return 0

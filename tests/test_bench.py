@@ -34,3 +34,25 @@ def test_fair_loop_gives_the_fast_paths_msr(bench, paper_robot, lossy):
     for V, S, z in ((0.8, 0.3, 0.7), (0.4, 0.15, 0.8)):
         fast = float(problem.score(V, [S], [z]).msr[0])
         assert bench.fair_loop(problem, V, S, z)() == pytest.approx(fast, rel=bench.FAIR_LOOP_RTOL)
+
+
+@pytest.mark.parametrize("robot", ["paper", "talos"])
+def test_physical_fair_loop_gives_the_fast_paths_msr(bench, paper_robot, robot):
+    """The physical model's loop (per sample pin.rnea for the generalised forces, the ground
+    wrench of its base rows shared by the soles, tau = rnea[legs] - sum J^T f with frame
+    Jacobians, then the drive model) gives the fast path's MSR to 1e-9: on Talos (legs with
+    mass, in SSP and DSP) and on the paper's robot (massless legs)."""
+    if robot == "talos":
+        from gaitplan.robot.descriptions import builtin_robots
+
+        problem = builtin_robots()["talos"].problem()
+        _, hi = problem.com_height_range()
+        V, S, z = 0.5, 0.25, hi - 0.1
+    else:
+        problem = Problem(robot=paper_robot)
+        V, S, z = 0.4, 0.12, 0.83
+    assert problem.physical
+    fast = float(problem.score(V, [S], [z]).msr[0])
+    assert bench.physical_fair_loop(problem, V, S, z)() == pytest.approx(
+        fast, rel=bench.FAIR_LOOP_RTOL
+    )

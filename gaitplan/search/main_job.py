@@ -27,7 +27,7 @@ from gaitplan.result_folder import ResultFolder, checkpoint
 from gaitplan.scoring.limits import LIMIT_NAMES
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import Bounds, FeasibilityMap, Optimum, default_bounds
-from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, run_jobs
+from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, run_jobs, warm_up
 
 #: Columns of the main job's table (CSV and JSON keys).
 TABLE_COLUMNS = (
@@ -221,50 +221,97 @@ def run_speed_sweep(
         dup = sorted({x for x in labels if labels.count(x) > 1})
         raise ParameterError("speeds", speeds, f"distinct speeds (repeated: {', '.join(dup)})")
     bounds = bounds or default_bounds(problem)
-    jobs: list = [FeasibilityMapJob.on_box("main", MAP_SPEED, bounds, map_shape)]
-    jobs += [OptimizeJob("main", v, bounds=bounds) for v in speeds]
+    map_job = FeasibilityMapJob.on_box("main", MAP_SPEED, bounds, map_shape)
+    # The map and the map's speed first, so that Fig. 5 is drawn while the others run.
+    order = sorted(range(len(speeds)), key=lambda i: not math.isclose(speeds[i], MAP_SPEED))
+    jobs: list = [map_job, *(OptimizeJob("main", speeds[i], bounds=bounds) for i in order)]
     folder = folder or ResultFolder(out_dir)
     with folder:
+        stage = folder.staging
+        (stage / "trajectories").mkdir()
+        # Before the pool's workers fork: they inherit the loaded kernel and SciPy.
+        warm_up(problem, MAP_SPEED, *_box_centre(bounds))
         bar = ProgressBar(len(speeds), "optimising", enabled=progress)
         n_optima = 0
-
-        preload: list[threading.Thread] = []
+        has_map_speed = any(math.isclose(v, MAP_SPEED) for v in speeds)
+        fig5_parts: dict[str, object] = {}
+        fig5: list[_Background] = []
 
         def tick(n_done: int, _total: int, job, result) -> None:
             nonlocal n_optima
-            # matplotlib is imported in a thread only once a first result is back, when the
-            # pool's workers have all been forked: a worker forked while that thread holds
-            # an import lock would wait for it forever.
-            if plots and executor is not None and not preload:
-                preload.append(_preload_plotting())
             if isinstance(job, OptimizeJob):  # the bar counts speeds; the map runs first
                 n_optima += 1
                 note = f"V = {speed_label(job.speed)} m/s" + (
                     "" if result.feasible else " infeasible"
                 )
                 bar.update(n_optima, note)
+                _write_trajectory(folder, result)
+                if math.isclose(job.speed, MAP_SPEED):
+                    fig5_parts["optimum"] = result
+            else:
+                fig5_parts["grid"] = result
             checkpoint(f"job:{n_done}")
+            # Fig. 5 is drawn in a thread of this process (which otherwise only waits for the
+            # workers) once the map and its speed's optimum are back; by then the pool's
+            # workers have all been forked (a worker forked while the thread holds an import
+            # lock would hang).
+            ready = "grid" in fig5_parts and ("optimum" in fig5_parts or not has_map_speed)
+            if plots and executor is not None and not fig5 and ready:
+                grid, opt = fig5_parts["grid"], fig5_parts.get("optimum")
+                fig5.append(_Background(lambda: _write_fig5(folder, grid, opt)))
 
-        grid, *optima = run_jobs(jobs, {"main": problem}, executor, progress=tick)
-        for thread in preload:
+        results = run_jobs(jobs, {"main": problem}, executor, progress=tick)
+        grid = results[0]
+        optima = [None] * len(speeds)
+        for i, o in zip(order, results[1:], strict=True):
+            optima[i] = o
+        for thread in fig5:
             thread.join()
-        _write_outputs(folder, problem, bounds, grid, optima, labels, plots)
+        _write_outputs(folder, problem, bounds, grid, optima, plots, fig5_done=bool(fig5))
         files = folder.commit(command)
     return SweepOutput(optima=optima, out_dir=folder.out, files=files)
 
 
-def _preload_plotting() -> threading.Thread:
-    """Import matplotlib in a thread while the workers sweep (this process only waits then)."""
+def _box_centre(bounds: Bounds) -> tuple[float, float]:
+    """The centre (S, z_c) of the search box [m]."""
+    return (sum(bounds.step_length) / 2, sum(bounds.com_height) / 2)
 
-    def load() -> None:
-        import matplotlib
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot
+class _Background:
+    """A function run in a daemon thread; :meth:`join` re-raises what it raised."""
 
-    thread = threading.Thread(target=load, name="gaitplan-preload-plots", daemon=True)
-    thread.start()
-    return thread
+    def __init__(self, fn: Callable[[], object]):
+        self._error: BaseException | None = None
+
+        def run() -> None:
+            try:
+                fn()
+            except BaseException as exc:  # re-raised by join, in the calling thread
+                self._error = exc
+
+        self._thread = threading.Thread(target=run, name="gaitplan-plots", daemon=True)
+        self._thread.start()
+
+    def join(self) -> None:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+
+def _write_trajectory(folder: ResultFolder, optimum: Optimum) -> None:
+    """``trajectories/V<speed>.npz`` of a feasible optimum, into the staging folder."""
+    if optimum.result is None:
+        return
+    path = folder.staging / "trajectories" / f"V{speed_label(optimum.speed)}.npz"
+    staged_write(folder, f"trajectories/{path.name}", lambda: optimum.result.save(path))
+
+
+def _write_fig5(folder: ResultFolder, grid: FeasibilityMap, optimum: Optimum | None) -> None:
+    """``fig5_feasibility_V0.40.png``: the map with the optimum of its speed."""
+    from gaitplan.viz.plots import plot_feasibility
+
+    fig5 = folder.staging / f"fig5_feasibility_V{MAP_SPEED:.2f}.png"
+    staged_write(folder, fig5.name, lambda: plot_feasibility(grid, fig5, optimum))
 
 
 def _write_outputs(
@@ -273,31 +320,27 @@ def _write_outputs(
     bounds: Bounds,
     grid: FeasibilityMap,
     optima: list[Optimum],
-    labels: list[str],
     plots: bool,
+    fig5_done: bool,
 ) -> None:
+    """What is left to write once every job is back (the trajectories are written already)."""
     stage = folder.staging
     staged_write(folder, "the table", lambda: write_table(optima, stage))
     top = json.dumps(top_speed(optima), indent=2) + "\n"
     staged_write(folder, "top_speed.json", lambda: (stage / "top_speed.json").write_text(top))
-    (stage / "trajectories").mkdir()
-    for o, label in zip(optima, labels, strict=True):
-        if o.result is not None:
-            path = stage / "trajectories" / f"V{label}.npz"
-            staged_write(folder, f"trajectories/{path.name}", lambda o=o, p=path: o.result.save(p))
     staged_write(folder, "the map", lambda: _save_map(grid, folder.run_id, stage))
     record = {"run_id": folder.run_id, **settings(problem, bounds)}
     text = json.dumps(record, indent=2) + "\n"
     staged_write(folder, "settings.json", lambda: (stage / "settings.json").write_text(text))
     if not plots:
         return
-    from gaitplan.viz.plots import plot_feasibility, plot_sweep
+    from gaitplan.viz.plots import plot_sweep
 
-    map_opt = next((o for o in optima if math.isclose(o.speed, MAP_SPEED)), None)
     fig6 = stage / "fig6_optimum_vs_speed.png"
-    fig5 = stage / f"fig5_feasibility_V{MAP_SPEED:.2f}.png"
     staged_write(folder, fig6.name, lambda: plot_sweep(optima, fig6))
-    staged_write(folder, fig5.name, lambda: plot_feasibility(grid, fig5, map_opt))
+    if not fig5_done:
+        map_opt = next((o for o in optima if math.isclose(o.speed, MAP_SPEED)), None)
+        _write_fig5(folder, grid, map_opt)
 
 
 def staged_write(folder: ResultFolder, what: str, write: Callable[[], object]) -> None:
