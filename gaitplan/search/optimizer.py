@@ -291,35 +291,60 @@ def _feasible_msr(obj: _Objective, S: float, z: float) -> float:
     return float(s.msr[0]) if bool(s.feasible[0]) else math.inf
 
 
-def _last_reaching(margin, lo: np.ndarray, hi: np.ndarray, n: int = 17, passes: int = 5):
-    """Batched bisection of rows of a margin: the largest x in [lo, hi] with margin >= 0.
+def _last_reaching(margin, lo: np.ndarray, hi: np.ndarray, tol: float, n: int = 17):
+    """Batched root bracketing of rows of a margin: the largest x in [lo, hi] with
+    margin >= 0, to ``tol``.
 
-    ``margin(x)`` takes an (R, n) array. Each pass keeps the bracket around the last
-    sample with margin >= 0 (so a margin that also fails at the low end, as GC below
-    the lowest z_c the knee's range allows, still gives its upper edge). Returns
-    (x, reached): x per row (lo where nothing in the row reaches, then reached is False).
+    ``margin(x, rows)`` takes an (r, m) array of the rows ``rows``. One pass of ``n``
+    points brackets each row's root after the last sample with margin >= 0 (so a margin
+    that also fails at the low end, as GC below the lowest z_c the knee's range allows,
+    still gives its upper edge); the Illinois variant of false position (one margin per
+    row and iteration, the bracket's ends kept: ``lo`` always reaches) then shrinks the
+    bracket below ``tol``. Returns (x, reached): x per row (lo where nothing in the row
+    reaches, then reached is False).
     """
     frac = np.linspace(0.0, 1.0, n)
     rows = np.arange(lo.size)
-    reached = np.zeros(lo.size, dtype=bool)
-    for _ in range(passes):  # each pass shrinks the bracket (n - 1) times
-        x = lo[:, None] + frac[None, :] * (hi - lo)[:, None]
-        ok = margin(x) >= 0
-        any_ok = ok.any(axis=1)
-        last = n - 1 - np.argmax(ok[:, ::-1], axis=1)  # the last sample that reaches
-        reached |= any_ok
-        new_lo = np.where(any_ok, x[rows, last], lo)
-        hi = np.where(any_ok & (last < n - 1), x[rows, np.clip(last + 1, 0, n - 1)], hi)
-        lo = new_lo
-    return lo, reached
+    x = lo[:, None] + frac[None, :] * (hi - lo)[:, None]
+    m = margin(x, rows)
+    ok = m >= 0
+    reached = ok.any(axis=1)
+    last = n - 1 - np.argmax(ok[:, ::-1], axis=1)  # the last sample that reaches
+    after = np.clip(last + 1, 0, n - 1)
+    a, fa = x[rows, last], m[rows, last]  # reaches (where reached)
+    b, fb = x[rows, after], m[rows, after]  # does not (where open: last < n - 1)
+    open_ = reached & (last < n - 1)
+    side = np.zeros(lo.size, dtype=int)  # the end moved last: +1 a, -1 b
+    for _ in range(60):
+        open_ &= (b - a) > tol
+        if not open_.any():
+            break
+        idx = np.flatnonzero(open_)
+        ai, bi, fai, fbi = a[idx], b[idx], fa[idx], fb[idx]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            xi = (ai * fbi - bi * fai) / (fbi - fai)
+        # bisect where false position is undefined or stalls at an end
+        bad = ~np.isfinite(xi) | (xi <= ai) | (xi >= bi)
+        xi = np.where(bad, 0.5 * (ai + bi), xi)
+        fx = margin(xi[:, None], idx)[:, 0]
+        good = fx >= 0
+        i_a, i_b = idx[good], idx[~good]
+        a[i_a], fa[i_a] = xi[good], fx[good]
+        b[i_b], fb[i_b] = xi[~good], fx[~good]
+        # Illinois: an end kept twice in a row has its margin halved
+        fb[i_a[side[i_a] == 1]] *= 0.5
+        fa[i_b[side[i_b] == -1]] *= 0.5
+        side[i_a], side[i_b] = 1, -1
+    return np.where(reached, a, lo), reached
 
 
 class _Reach:
     """Where the legs reach (the pruning constraints, GC), from the pattern alone (no IK).
 
     ``z_top`` is the largest z_c at which the shortest step S_min reaches, and
-    ``s_max(z)`` the largest S that reaches at z_c <= z_top: both by batched
-    bisection, s_max on a grid of z_c and interpolated (the reach is smooth).
+    ``s_max(z)`` the largest S that reaches at z_c <= z_top: both by batched root
+    bracketing (:func:`_last_reaching`), s_max on a grid of z_c and interpolated (the
+    reach is smooth).
     """
 
     def __init__(self, obj: _Objective, bounds: Bounds, n_z: int = 25):
@@ -327,20 +352,20 @@ class _Reach:
         gm = obj.problem.reach_margin
         V = obj.speed
 
-        def z_margin(z):
+        def z_margin(z, _rows):
             return gm(V, np.full(z.size, s_lo), z.ravel()).reshape(z.shape)
 
-        top, _ = _last_reaching(z_margin, np.array([z_lo]), np.array([z_hi]))
+        top, _ = _last_reaching(z_margin, np.array([z_lo]), np.array([z_hi]), tol=1e-9)
         self.z_top = float(top[0]) - 1e-9
         self.z = np.linspace(z_lo, self.z_top, n_z)
 
-        def s_margin(S):
-            zz = np.broadcast_to(self.z[:, None], S.shape)
+        def s_margin(S, rows):
+            zz = np.broadcast_to(self.z[rows, None], S.shape)
             return gm(V, S.ravel(), zz.ravel()).reshape(S.shape)
 
-        # 16^4: S_max to ~2e-5 m, enough to project into the reach (polishing does the rest)
+        # S_max to 1e-7 m at the rows; between them the interpolation, a hair inside
         lo, hi = np.full(n_z, s_lo), np.full(n_z, s_hi)
-        self.s_max, _ = _last_reaching(s_margin, lo, hi, passes=4)
+        self.s_max, _ = _last_reaching(s_margin, lo, hi, tol=1e-7)
 
     def s_max_at(self, z: np.ndarray) -> np.ndarray:
         """S_max at z_c <= z_top, a hair inside the reach.
@@ -357,23 +382,22 @@ class _Reach:
         return np.minimum(S, self.s_max_at(z_p)), z_p
 
     def exact_s_max(self, obj: _Objective, z: np.ndarray, bounds: Bounds) -> np.ndarray:
-        """S_max at each z_c (<= z_top) to ~1e-7 m, by batched bisection near the estimate.
+        """S_max at each z_c (<= z_top) to 1e-8 m, by batched root bracketing near the estimate.
 
-        The bracket is the interpolated S_max +- 5 mm (16^3 shrinks it to ~2e-6 m);
-        a z_c where even its lower
-        end does not reach gets S_lo.
+        The bracket is the interpolated S_max +- 5 mm; a z_c where even its lower end
+        does not reach gets S_lo.
         """
         s_lo, s_hi = bounds.step_length
         z = np.asarray(z, dtype=float)
         guess = self.s_max_at(z)
 
-        def margin(S):
-            zz = np.broadcast_to(z[:, None], S.shape)
+        def margin(S, rows):
+            zz = np.broadcast_to(z[rows, None], S.shape)
             return obj.problem.reach_margin(obj.speed, S.ravel(), zz.ravel()).reshape(S.shape)
 
         lo = np.clip(guess - 5e-3, s_lo, s_hi)
         hi = np.clip(guess + 5e-3, s_lo, s_hi)
-        s, ok = _last_reaching(margin, lo, hi, passes=3)
+        s, ok = _last_reaching(margin, lo, hi, tol=1e-8)
         return np.where(ok, s, s_lo)
 
 
