@@ -66,3 +66,36 @@ def test_settings_json_reruns_the_run(capsys, tmp_path):
     assert (again.step_length, again.com_height) == pytest.approx(
         (row["step_length"], row["com_height"]), abs=1e-12
     )
+
+
+@pytest.mark.parametrize(("model", "speeds"), [("paper", (0.4, 1.2)), ("physical", (0.4,))])
+def test_main_job_optimum_beats_a_brute_force_grid(capsys, tmp_path, model, speeds):
+    """The main job's optimum at each speed is feasible and no feasible point of an
+    independent brute-force grid over the whole search box (1 cm in S, 5 mm in z_c; 1.25 cm
+    by 1 cm under the physical model) has a lower MSR; the paper model's MSR at 0.4 m/s is the
+    paper's 0.805."""
+    import json
+
+    import numpy as np
+
+    from gaitplan.scoring.problem import ModelOptions, Problem
+    from gaitplan.search.optimizer import default_bounds
+
+    out = tmp_path / "r"
+    code = main(["run", "--speeds", ",".join(map(str, speeds)), "--out", str(out),
+                 "--workers", "1", "--no-plots", "--quiet", "--model", model])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    rows = json.loads((out / "optimal_gaits.json").read_text())
+    problem = Problem(options=ModelOptions(model=model))
+    (s_lo, s_hi), (z_lo, z_hi) = (b := default_bounds(problem)).step_length, b.com_height
+    step = (0.01, 0.005) if model == "paper" else (0.0125, 0.01)
+    S, Z = np.meshgrid(np.arange(s_lo, s_hi + 1e-12, step[0]), np.arange(z_lo, z_hi, step[1]))
+    for row in rows:
+        V = row["speed"]
+        at = problem.score(V, [row["step_length"]], [row["com_height"]])
+        assert at.feasible[0] and at.msr[0] == pytest.approx(row["msr"], rel=1e-12)
+        grid = problem.score(V, S.ravel(), Z.ravel())
+        assert grid.feasible.any()
+        assert row["msr"] <= grid.msr[grid.feasible].min() * (1 + 1e-9)
+        if model == "paper" and V == 0.4:
+            assert round(row["msr"], 3) == 0.805

@@ -214,8 +214,8 @@ def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     """The kernel's output (K, N_OUT), or None where the numpy path must run instead (it
     validates the candidates and raises the errors for bad ones)."""
     kernel = _kernel()
-    S = np.asarray(S, dtype=float)
-    z = np.asarray(z, dtype=float)
+    S = np.require(S, float, ("C", "W"))  # one signature (contiguous, writeable): one compile
+    z = np.require(z, float, ("C", "W"))
     if S.ndim == 0:
         S = S.reshape(1)
     if z.ndim == 0:

@@ -13,10 +13,9 @@ import csv
 import json
 import math
 import os
-import threading
 from collections.abc import Callable, Sequence
-from concurrent.futures import Executor
-from dataclasses import asdict, dataclass
+from concurrent.futures import Executor, Future
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +26,14 @@ from gaitplan.result_folder import ResultFolder, checkpoint
 from gaitplan.scoring.limits import LIMIT_NAMES
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import Bounds, FeasibilityMap, Optimum, default_bounds
-from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, run_jobs, warm_up
+from gaitplan.search.runner import (
+    FeasibilityMapJob,
+    OptimizeJob,
+    ProblemPool,
+    run_jobs,
+    stop_executor,
+    warm_up,
+)
 
 #: Columns of the main job's table (CSV and JSON keys).
 TABLE_COLUMNS = (
@@ -44,6 +50,9 @@ TABLE_COLUMNS = (
 
 #: Speed of the paper's Fig. 5 map [m/s].
 MAP_SPEED = 0.4
+#: File names of the plots.
+FIG5 = f"fig5_feasibility_V{MAP_SPEED:.2f}.png"
+FIG6 = "fig6_optimum_vs_speed.png"
 
 
 def default_speeds() -> list[float]:
@@ -229,47 +238,53 @@ def run_speed_sweep(
     with folder:
         stage = folder.staging
         (stage / "trajectories").mkdir()
-        # Before the pool's workers fork: they inherit the loaded kernel and SciPy.
-        warm_up(problem, MAP_SPEED, *_box_centre(bounds))
-        bar = ProgressBar(len(speeds), "optimising", enabled=progress)
-        n_optima = 0
-        has_map_speed = any(math.isclose(v, MAP_SPEED) for v in speeds)
-        fig5_parts: dict[str, object] = {}
-        fig5: list[_Background] = []
-
-        def tick(n_done: int, _total: int, job, result) -> None:
-            nonlocal n_optima
-            if isinstance(job, OptimizeJob):  # the bar counts speeds; the map runs first
-                n_optima += 1
-                note = f"V = {speed_label(job.speed)} m/s" + (
-                    "" if result.feasible else " infeasible"
-                )
-                bar.update(n_optima, note)
-                _write_trajectory(folder, result)
-                if math.isclose(job.speed, MAP_SPEED):
-                    fig5_parts["optimum"] = result
-            else:
-                fig5_parts["grid"] = result
-            checkpoint(f"job:{n_done}")
-            # Fig. 5 is drawn in a thread of this process (which otherwise only waits for the
-            # workers) once the map and its speed's optimum are back; by then the pool's
-            # workers have all been forked (a worker forked while the thread holds an import
-            # lock would hang).
-            ready = "grid" in fig5_parts and ("optimum" in fig5_parts or not has_map_speed)
-            if plots and executor is not None and not fig5 and ready:
-                grid, opt = fig5_parts["grid"], fig5_parts.get("optimum")
-                fig5.append(_Background(lambda: _write_fig5(folder, grid, opt)))
-
-        results = run_jobs(jobs, {"main": problem}, executor, progress=tick)
-        grid = results[0]
-        optima = [None] * len(speeds)
-        for i, o in zip(order, results[1:], strict=True):
-            optima[i] = o
-        for thread in fig5:
-            thread.join()
-        _write_outputs(folder, problem, bounds, grid, optima, plots, fig5_done=bool(fig5))
+        # The plots in a process of their own, forked now: it imports matplotlib on the
+        # core this process leaves idle while it loads the kernel, draws Fig. 5 while the
+        # sweep runs and Fig. 6 while this process writes the other files.
+        plotter = _Plotter() if plots and executor is not None else None
+        ok = False
+        try:
+            # Before the pool's workers fork: they inherit the loaded kernel and SciPy.
+            warm_up(problem, MAP_SPEED, *_box_centre(bounds))
+            grid, optima = _sweep(folder, problem, jobs, order, speeds, executor, progress, plotter)
+            _write_outputs(folder, problem, bounds, grid, optima, plots, plotter)
+            ok = True
+        finally:
+            if plotter is not None:
+                stop_executor(plotter.pool, interrupted=not ok)
         files = folder.commit(command)
     return SweepOutput(optima=optima, out_dir=folder.out, files=files)
+
+
+def _sweep(folder, problem, jobs, order, speeds, executor, progress, plotter):
+    """Run the jobs; write each optimum's trajectory as it arrives and have Fig. 5 drawn
+    once the map and its speed's optimum are back. Returns (map, optima in speed order)."""
+    bar = ProgressBar(len(speeds), "optimising", enabled=progress)
+    n_optima = 0
+    has_map_speed = any(math.isclose(v, MAP_SPEED) for v in speeds)
+    fig5: dict[str, object] = {}
+
+    def tick(n_done: int, _total: int, job, result) -> None:
+        nonlocal n_optima
+        if isinstance(job, OptimizeJob):  # the bar counts speeds; the map runs first
+            n_optima += 1
+            note = f"V = {speed_label(job.speed)} m/s" + ("" if result.feasible else " infeasible")
+            bar.update(n_optima, note)
+            _write_trajectory(folder, result)
+            if math.isclose(job.speed, MAP_SPEED):
+                fig5["optimum"] = result
+        else:
+            fig5["grid"] = result
+        checkpoint(f"job:{n_done}")
+        ready = "grid" in fig5 and ("optimum" in fig5 or not has_map_speed)
+        if plotter is not None and plotter.fig5 is None and ready:
+            plotter.draw_fig5(folder, fig5["grid"], fig5.get("optimum"))
+
+    results = run_jobs(jobs, {"main": problem}, executor, progress=tick)
+    optima = [None] * len(speeds)
+    for i, o in zip(order, results[1:], strict=True):
+        optima[i] = o
+    return results[0], optima
 
 
 def _box_centre(bounds: Bounds) -> tuple[float, float]:
@@ -277,25 +292,39 @@ def _box_centre(bounds: Bounds) -> tuple[float, float]:
     return (sum(bounds.step_length) / 2, sum(bounds.com_height) / 2)
 
 
-class _Background:
-    """A function run in a daemon thread; :meth:`join` re-raises what it raised."""
+def _import_matplotlib() -> None:
+    import matplotlib
 
-    def __init__(self, fn: Callable[[], object]):
-        self._error: BaseException | None = None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
 
-        def run() -> None:
-            try:
-                fn()
-            except BaseException as exc:  # re-raised by join, in the calling thread
-                self._error = exc
 
-        self._thread = threading.Thread(target=run, name="gaitplan-plots", daemon=True)
-        self._thread.start()
+def _plot(kind: str, path: Path, *args) -> None:
+    from gaitplan.viz.plots import plot_feasibility, plot_sweep
 
-    def join(self) -> None:
-        self._thread.join()
-        if self._error is not None:
-            raise self._error
+    (plot_feasibility if kind == "fig5" else plot_sweep)(*args[:1], path, *args[1:])
+
+
+def _bare(optimum: Optimum | None) -> Optimum | None:
+    """The optimum without its trajectories and map (what a plot needs, cheap to send)."""
+    return None if optimum is None else replace(optimum, result=None, grid=None)
+
+
+class _Plotter:
+    """A one-process pool that draws the main job's plots (it ends with this process)."""
+
+    def __init__(self):
+        self.pool = ProblemPool(1)
+        self.pool.submit(_import_matplotlib)  # forks the process now
+        self.fig5: Future | None = None
+
+    def draw_fig5(self, folder: ResultFolder, grid: FeasibilityMap, optimum: Optimum | None):
+        path = folder.staging / FIG5
+        self.fig5 = self.pool.submit(_plot, "fig5", path, grid, _bare(optimum))
+
+    def draw_fig6(self, folder: ResultFolder, optima: Sequence[Optimum]) -> Future:
+        path = folder.staging / FIG6
+        return self.pool.submit(_plot, "fig6", path, [_bare(o) for o in optima])
 
 
 def _write_trajectory(folder: ResultFolder, optimum: Optimum) -> None:
@@ -306,14 +335,6 @@ def _write_trajectory(folder: ResultFolder, optimum: Optimum) -> None:
     staged_write(folder, f"trajectories/{path.name}", lambda: optimum.result.save(path))
 
 
-def _write_fig5(folder: ResultFolder, grid: FeasibilityMap, optimum: Optimum | None) -> None:
-    """``fig5_feasibility_V0.40.png``: the map with the optimum of its speed."""
-    from gaitplan.viz.plots import plot_feasibility
-
-    fig5 = folder.staging / f"fig5_feasibility_V{MAP_SPEED:.2f}.png"
-    staged_write(folder, fig5.name, lambda: plot_feasibility(grid, fig5, optimum))
-
-
 def _write_outputs(
     folder: ResultFolder,
     problem: Problem,
@@ -321,10 +342,11 @@ def _write_outputs(
     grid: FeasibilityMap,
     optima: list[Optimum],
     plots: bool,
-    fig5_done: bool,
+    plotter: _Plotter | None,
 ) -> None:
     """What is left to write once every job is back (the trajectories are written already)."""
     stage = folder.staging
+    fig6 = plotter.draw_fig6(folder, optima) if plotter is not None else None
     staged_write(folder, "the table", lambda: write_table(optima, stage))
     top = json.dumps(top_speed(optima), indent=2) + "\n"
     staged_write(folder, "top_speed.json", lambda: (stage / "top_speed.json").write_text(top))
@@ -334,13 +356,15 @@ def _write_outputs(
     staged_write(folder, "settings.json", lambda: (stage / "settings.json").write_text(text))
     if not plots:
         return
-    from gaitplan.viz.plots import plot_sweep
-
-    fig6 = stage / "fig6_optimum_vs_speed.png"
-    staged_write(folder, fig6.name, lambda: plot_sweep(optima, fig6))
-    if not fig5_done:
-        map_opt = next((o for o in optima if math.isclose(o.speed, MAP_SPEED)), None)
-        _write_fig5(folder, grid, map_opt)
+    map_opt = next((o for o in optima if math.isclose(o.speed, MAP_SPEED)), None)
+    if plotter is None:
+        staged_write(folder, FIG6, lambda: _plot("fig6", stage / FIG6, optima))
+        staged_write(folder, FIG5, lambda: _plot("fig5", stage / FIG5, grid, map_opt))
+        return
+    if plotter.fig5 is None:  # the map's speed never came back (not swept)
+        plotter.draw_fig5(folder, grid, map_opt)
+    staged_write(folder, FIG6, fig6.result)
+    staged_write(folder, FIG5, plotter.fig5.result)
 
 
 def staged_write(folder: ResultFolder, what: str, write: Callable[[], object]) -> None:
