@@ -1,27 +1,49 @@
 #!/usr/bin/env python3
 """Speed of gaitplan, measured in one run (ratios are only meaningful within a run).
 
-Times, on the same time grid (the default, which meets the 0.1 % MSR
-convergence criterion):
+Times are medians over repetitions, on the same time grid (the default, which meets
+the 0.1 % MSR convergence criterion; 72 samples a step). ``--json`` prints one JSON
+object with these keys (README, "Tests and benchmarks", says what bounds each):
 
-* one candidate on the fast path, as the optimiser scores it (batched over
-  ``--batch`` candidates; per-candidate median), and alone;
-* one candidate on a fair per-sample Pinocchio loop: given the pattern's
-  samples and q from the closed form, per sample one ``computeJointJacobians``
-  (and the frame placements), then per leg the 6x6 relative Jacobian, one
-  6x6 solve for qdot and tau = J^T [w F; 0]; then the motor power and its
-  integral. Its MSR must agree with the fast path's to 1e-9 (asserted);
-* one candidate on the per-sample Pinocchio reference path (a Newton IK per
-  sample, what ``--kinematics reference`` does);
-* the whole main job (``scripts/run_opt.py`` with its defaults, in a fresh
-  process, writing to a temporary folder).
+Paper model (``model="paper"``), the paper's robot, V = 0.8 m/s:
 
-``speedup`` and ``speedup_single`` are the fair loop's time over the fast
-path's, batched and for a lone candidate. ``--json`` prints one JSON object
-with candidate_ms, single_candidate_ms, fair_loop_candidate_ms,
-reference_candidate_ms, speedup, speedup_single, talos_candidate_ms,
-main_job_s and, from the compiled fused scorer, compile_s, cache_load_s and
-the numpy pipeline's numpy_candidate_ms and numpy_single_candidate_ms.
+* ``candidate_ms``: one candidate on the fast path batched over ``--batch`` (40),
+  as the optimiser scores it; ``single_candidate_ms``: one candidate alone.
+* ``fair_loop_candidate_ms``: a fair per-sample Pinocchio loop (:func:`fair_loop`):
+  given q from the closed form, per sample one ``computeJointJacobians``, per leg
+  the 6x6 relative Jacobian, one 6x6 solve for qdot and tau = J^T [w F; 0]; then
+  the motor power and its integral. Its MSR agrees with the fast path's to 1e-9
+  (asserted, ``fair_loop_vs_fast_max_rel_msr_diff``).
+* ``speedup``, ``speedup_single``: the fair loop's time over ``candidate_ms`` and
+  over ``single_candidate_ms``.
+* ``reference_candidate_ms``: the per-sample reference path (a Newton IK per
+  sample, ``--kinematics reference``); ``speedup_vs_reference``.
+* ``talos_candidate_ms``: Talos under the paper model, batched.
+* ``compile_s``, ``cache_load_s``: the compiled scorer's first call in a fresh
+  process with an empty numba cache (compiling) and with the cache filled;
+  ``numpy_candidate_ms``, ``numpy_single_candidate_ms``: the numpy pipeline.
+
+Physical model (the default), V = 0.5 m/s on Talos:
+
+* ``physical_candidate_ms``: the paper's robot (massless legs), batched.
+* ``physical_talos_candidate_ms``, ``physical_talos_single_candidate_ms``: Talos
+  (legs with mass), batched and alone.
+* ``physical_talos_fair_loop_candidate_ms``: the physical fair per-sample loop
+  (:func:`physical_fair_loop`): per sample ``pin.rnea`` and the soles' frame
+  Jacobians, then the drive model; its MSR agrees with the fast path's to 1e-9
+  (asserted, ``physical_talos_fair_loop_vs_fast_max_rel_msr_diff``).
+* ``physical_talos_speedup``, ``physical_talos_speedup_single``: that loop's time
+  over the batched and over the lone candidate.
+* ``physical_talos_vs_reference_max_rel_msr_diff``: against the per-sample
+  reference of the dynamics (Newton on the whole-body COM per sample).
+
+The main job, each run a fresh process writing to a temporary folder, the median of
+``--main-job-runs`` runs (default 3; the runs in ``<key>_runs``):
+
+* ``main_job_s``: ``scripts/run_opt.py`` with its defaults (the physical model);
+* ``main_job_paper_s``: ``scripts/run_opt.py --model paper``.
+
+Design sweeps (``gaitplan sweep``, skipped with ``--no-sweep``): the ``sweep_*`` keys.
 """
 
 from __future__ import annotations

@@ -99,3 +99,24 @@ def test_main_job_optimum_beats_a_brute_force_grid(capsys, tmp_path, model, spee
         assert row["msr"] <= grid.msr[grid.feasible].min() * (1 + 1e-9)
         if model == "paper" and V == 0.4:
             assert round(row["msr"], 3) == 0.805
+
+
+@pytest.mark.parametrize("speeds", ["0.4,0.8", "0.8"])
+def test_plots_drawn_by_the_plot_process_are_whole_pngs(capsys, tmp_path, speeds):
+    """With worker processes the plots come from a plot process of their own (Fig. 5 while the
+    sweep runs, or after it when the map's speed is not swept): both figures are whole PNG
+    files listed in the manifest with their digests, and no child process outlives the run."""
+    import hashlib
+    import json
+    import multiprocessing
+
+    out = tmp_path / "r"
+    code = main(["run", "--speeds", speeds, "--out", str(out), "--workers", "2", "--quiet",
+                 "--model", "paper"])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    files = json.loads((out / "manifest.json").read_text())["files"]
+    for name in ("fig5_feasibility_V0.40.png", "fig6_optimum_vs_speed.png"):
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[-8:-4] == b"IEND"
+        assert files[name] == hashlib.sha256(data).hexdigest()
+    assert multiprocessing.active_children() == []
