@@ -210,12 +210,18 @@ def _kernel():
     return module
 
 
+def _one_signature(x: np.ndarray) -> np.ndarray:
+    """``x`` contiguous and writeable, so that a kernel compiles (and caches) one signature:
+    a strided slice or a read-only view (``np.broadcast_to``) would each be another."""
+    return np.require(x, requirements=("C", "W"))
+
+
 def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     """The kernel's output (K, N_OUT), or None where the numpy path must run instead (it
     validates the candidates and raises the errors for bad ones)."""
     kernel = _kernel()
-    S = np.require(S, float, ("C", "W"))  # one signature (contiguous, writeable): one compile
-    z = np.require(z, float, ("C", "W"))
+    S = np.asarray(S, dtype=float)
+    z = np.asarray(z, dtype=float)
     if S.ndim == 0:
         S = S.reshape(1)
     if z.ndim == 0:
@@ -224,7 +230,7 @@ def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
         return None
     # Contiguous, so that the kernel has one compiled signature (a strided slice, as the
     # optimizer passes, would compile and cache a second one).
-    S, z = np.ascontiguousarray(S), np.ascontiguousarray(z)
+    S, z = _one_signature(S), _one_signature(z)
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only)
     _call(kernel, "compile_s", "paper", args, out)
@@ -578,7 +584,7 @@ def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndar
         z = z.reshape(1)
     if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
         return None
-    S, z = np.ascontiguousarray(S), np.ascontiguousarray(z)  # one compiled signature
+    S, z = _one_signature(S), _one_signature(z)
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, *inputs.arrays, inputs.regeneration, inputs.n_samples, gc_only)
     _call(kernel, "physical_compile_s", "physical", args, out)

@@ -328,60 +328,17 @@ def stop_executor(executor: Executor | None, interrupted: bool = False) -> None:
 # ----------------------------------------------------------------- warming up
 
 
-def _kernel_needs_compiling(model: str) -> bool:
-    """True when the compiled kernel of ``model`` (gaitplan/kernels/<model>.py) has no valid
-    entry in numba's on-disk cache, so that its first call compiles it (about a minute)."""
-    import importlib
-
-    from gaitplan import kernels
-
-    if not kernels.available():
-        return False
-    try:
-        module = importlib.import_module(f"gaitplan.kernels.{model}")
-    except ImportError:
-        return False
-    from numba.core.dispatcher import Dispatcher
-
-    for value in vars(module).values():
-        if isinstance(value, Dispatcher) and value.targetoptions.get("inline") != "always":
-            try:  # numba's cache index (empty when missing or stale: the source changed)
-                if not value._cache._cache_file._load_index():
-                    return True
-            except Exception:  # numba's internals differ: cannot tell, say nothing
-                return False
-    return False
-
-
-def warm_up(
-    problem: Problem, speed: float, step_length: float, com_height: float, stream=None
-) -> None:
+def warm_up(problem: Problem, speed: float, step_length: float, com_height: float) -> None:
     """Load in this process what scoring ``problem`` and optimising need, before a pool forks.
 
     Scores one candidate and its reach margin (importing numba and loading the compiled
-    kernel from numba's cache, or compiling it on the first run) and imports SciPy's
-    optimiser, so that the workers of a :class:`ProblemPool`, forked afterwards, inherit
-    them instead of each loading them again. When the kernel has to be compiled, one line
-    on ``stream`` (default stderr) says so before, and one how long it took after.
+    kernel from numba's cache, or compiling it on the first run, which the kernel's first
+    call says on stderr) and imports SciPy's optimiser, so that the workers of a
+    :class:`ProblemPool`, forked afterwards, inherit them instead of each loading them again.
     """
-    import time
-
-    stream = sys.stderr if stream is None else stream
-    model = getattr(problem.options, "model", "paper")
-    compiling = _kernel_needs_compiling(model)
-    if compiling:
-        stream.write(
-            f"gaitplan: compiling the {model} model's scoring kernel (first run only, "
-            "about a minute; numba caches it for later runs)\n"
-        )
-        stream.flush()
-    t0 = time.perf_counter()
     S, z = np.array([step_length]), np.array([com_height])
     problem.score(speed, S, z)
     problem.reach_margin(speed, S, z)
-    if compiling:
-        stream.write(f"gaitplan: compiled and cached in {time.perf_counter() - t0:.1f} s\n")
-        stream.flush()
     import scipy.optimize  # noqa: F401  (the optimiser's SLSQP: once here, not per worker)
 
 
