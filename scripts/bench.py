@@ -34,8 +34,11 @@ Physical model (the default), V = 0.5 m/s on Talos:
   (asserted, ``physical_talos_fair_loop_vs_fast_max_rel_msr_diff``).
 * ``physical_talos_speedup``, ``physical_talos_speedup_single``: that loop's time
   over the batched and over the lone candidate.
-* ``physical_talos_vs_reference_max_rel_msr_diff``: against the per-sample
-  reference of the dynamics (Newton on the whole-body COM per sample).
+* ``physical_talos_reference_candidate_ms``: one Talos candidate on the per-sample
+  reference of the dynamics (``kinematics="reference"``: Newton on the whole-body COM,
+  rnea and frame Jacobians per sample); ``physical_talos_speedup_vs_reference`` its
+  time over the batched candidate; ``physical_talos_vs_reference_max_rel_msr_diff``
+  their MSR agreement.
 
 The main job, each run a fresh process writing to a temporary folder, the median of
 ``--main-job-runs`` runs (default 3; the runs in ``<key>_runs``):
