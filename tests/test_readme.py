@@ -37,6 +37,13 @@ def test_the_readme_has_blocks_to_run():
     assert len(PYTHON) >= 2 and len(SHELL) >= 1
 
 
+def test_the_readme_test_command_is_what_ci_runs():
+    """The README's command that installs and runs the tests is, verbatim, a line of .ci/run."""
+    (command,) = [ln for lang, body in BLOCKS if lang == "sh" for ln in body.splitlines()
+                  if "pytest" in ln]  # fmt: skip
+    assert command in (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+
+
 @pytest.mark.parametrize("index", range(len(PYTHON)))
 def test_python_block_runs(index, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
