@@ -230,11 +230,13 @@ def optimize(
     cand = np.where(grid.feasible, grid.msr, np.inf)
     ss, zz = np.meshgrid(grid.step_length, grid.com_height)
     starts_S, starts_z, starts_m = ss.ravel(), zz.ravel(), cand.ravel()
-    if problem.physical:
-        # Under the physical model the feasible region can be a thin band under the reach
-        # (straight legs carry the weight with the least current), which the grid's rows
-        # miss: candidates on rows closer and closer to the highest reachable z_c, each
-        # row from S_min to its S_max.
+    ranges_cut = "joint_position" in problem.constraint_names and not np.isfinite(cand).any()
+    if problem.physical or ranges_cut:
+        # Under the physical model (straight legs carry the weight with the least current),
+        # or where the URDF's joint ranges leave no grid point feasible (an ankle that cannot
+        # dorsiflex far keeps the knees nearly straight), the feasible region can be a thin
+        # band under the reach, which the grid's rows miss: candidates on rows closer and
+        # closer to the highest reachable z_c, each row from S_min to its S_max.
         band_z = reach.z_top - (z_hi - z_lo) * np.geomspace(0.002, 0.1, 16)
         band_z = band_z[band_z > z_lo]
         frac = np.linspace(0.0, 1.0, 12)
