@@ -46,8 +46,8 @@ def _sample(problem: Problem, k: int, seed: int) -> tuple[np.ndarray, np.ndarray
     rng = np.random.default_rng(seed)
     half = k // 2
     S = rng.uniform(*bounds.step_length, k)
-    z = rng.uniform(*bounds.com_height, k)
-    _, top = problem.com_height_range()
+    bottom, top = problem.com_height_range()  # (the box may reach below where legs stand)
+    z = rng.uniform(max(bounds.com_height[0], bottom), bounds.com_height[1], k)
     S[half:] = rng.uniform(bounds.step_length[0], 0.5 * bounds.step_length[1], k - half)
     z[half:] = rng.uniform(top - 0.02, top, k - half)
     return S, z
