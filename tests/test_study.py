@@ -185,7 +185,7 @@ def test_sc_relaxed_problem_only_drops_sc(paper_robot):
     """Relaxing SC keeps every other constraint and the true ZMP excursion, marks SC as held,
     and so can only enlarge the feasible set; a natural-ZMP step longer than 0.15 m breaks SC
     (its smoothed ZMP leaves the AZR at touch-down) but passes when SC is relaxed."""
-    p = Problem(robot=paper_robot, options=ModelOptions(method="natural1"))
+    p = Problem(robot=paper_robot, options=ModelOptions(method="natural1", model="paper"))
     relaxed = SCRelaxedProblem.of(p)
     S = np.array([0.1, 0.25, 0.3, 0.6])
     z = np.array([0.8, 0.75, 0.7, 0.6])
@@ -198,6 +198,20 @@ def test_sc_relaxed_problem_only_drops_sc(paper_robot):
     assert (b.feasible | ~a.feasible).all()
     assert not a.ok["zmp"][1] and a.worst["zmp"][1] > 0
     assert b.feasible[1] == (a.ok["geometry"][1] and a.ok["friction"][1] and a.ok["yaw"][1])
+
+
+def test_sc_relaxed_keeps_the_physical_models_limits(paper_robot):
+    """Under the physical model relaxing SC keeps the motors' limits: a candidate that only a
+    limit rules out (a supply voltage made small) stays infeasible with SC relaxed."""
+    from dataclasses import replace
+
+    p = Problem(robot=paper_robot, options=ModelOptions(method="natural1", model="physical"))
+    S, z = np.array([0.12, 0.3]), np.array([0.83, 0.7])
+    weak = p.replace(motors=replace(p.motors, U_supply=1.0))
+    a, b = weak.score(0.4, S, z), SCRelaxedProblem.of(weak).score(0.4, S, z)
+    assert not a.ok["voltage"].any()
+    assert not b.feasible.any() and b.ok["zmp"].all()
+    np.testing.assert_array_equal(a.ok["voltage"], b.ok["voltage"])
 
 
 # ------------------------------------------------------------------- verdicts
@@ -324,10 +338,16 @@ def test_plan_runs_equal_work_once_and_builds_each_problem_from_its_key(paper_ro
     assert same.fig5 == readings["default"].fig5
     jobs_of_row = {same.fig5} | {p.job for p in (*same.optima, *same.eta_optima)}
     assert jobs_of_row <= set(alone.jobs)
-    assert n_readings == 2 * n_default
+    # the physical reading adds its eta study at the map speed (the map's own eta is the map's)
+    extra = len([e for e in cfg.fig7_etas if e != base.foot.eta])
+    assert n_readings == 3 * n_default + extra
     assert len(plan.jobs) == len(set(plan.jobs))
     for key, problem in plan.problems.items():
         assert problem.options.method == key.method and problem.foot.eta == key.eta
         assert problem.options.regeneration == key.regeneration
         assert problem.options.force_convention == key.force_convention
-        assert problem.motors.F_v == (key.F_v if key.F_v is not None else base.motors.F_v)
+        assert problem.options.model == key.model
+        if key.model == "paper":
+            assert problem.motors.F_v == (key.F_v if key.F_v is not None else base.motors.F_v)
+        else:  # the paper robot's physical profile, with its limits as constraints
+            assert problem.motors.I_peak is not None and "current" in problem.constraint_names

@@ -28,7 +28,6 @@ from typing import Any
 import numpy as np
 
 from gaitplan.model.params import MotorParams
-from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.scoring.problem import Problem, Scores
 from gaitplan.search.optimizer import Bounds
 from gaitplan.search.runner import OptimizeJob, run_jobs
@@ -56,7 +55,9 @@ class SCRelaxedProblem(Problem):
     """A problem whose ZMP stability constraint (SC) is not enforced.
 
     ``score`` reports SC as satisfied (margin 1) so that neither the feasible
-    set nor the optimiser sees it; ``worst["zmp"]`` keeps the true excursion.
+    set nor the optimiser sees it; ``worst["zmp"]`` keeps the true excursion. Every
+    other constraint of the problem (under the physical model its joint and actuator
+    limits too) still counts, and so does a finite MSR.
     """
 
     @classmethod
@@ -68,7 +69,7 @@ class SCRelaxedProblem(Problem):
         s = super().score(speed, S, z)
         ok = {**s.ok, "zmp": np.ones_like(s.ok["zmp"])}
         margin = {**s.margin, "zmp": np.ones_like(s.margin["zmp"])}
-        feasible = np.logical_and.reduce([ok[n] for n in CONSTRAINT_NAMES])
+        feasible = np.logical_and.reduce([*ok.values(), np.isfinite(s.msr)])
         return replace(s, ok=ok, margin=margin, feasible=feasible)
 
 
@@ -78,6 +79,8 @@ class StudyProblem:
 
     Attributes:
         force_convention, coefficients: The reading's model options.
+        model: "paper" or "physical" (the reading's model; under "physical" the robot's
+            physical motors, bus and limits, docs/model.md, "Physical model").
         method: The pattern method.
         eta: The ZMP allowance [-].
         F_v: Motor viscous friction of every joint [N m s/rad]; None keeps the base's.
@@ -90,12 +93,14 @@ class StudyProblem:
     eta: float
     F_v: float | None
     regeneration: bool
+    model: str = "paper"
 
     @classmethod
     def of(cls, base: Problem, reading: str = "default", **changes) -> StudyProblem:
         """The key of ``base`` under ``reading`` (a name of READINGS) with ``changes``."""
         o = replace(base.options, **READINGS[reading])
-        key = cls(o.force_convention, o.coefficients, o.method, base.foot.eta, None, o.regeneration)
+        key = cls(o.force_convention, o.coefficients, o.method, base.foot.eta, None,
+                  o.regeneration, o.model)  # fmt: skip
         return replace(key, **changes)
 
     def build(self, base: Problem) -> Problem:
@@ -105,6 +110,7 @@ class StudyProblem:
             coefficients=self.coefficients,
             method=self.method,
             regeneration=self.regeneration,
+            model=self.model,
         )
         if self.F_v is None:
             return p
@@ -190,6 +196,17 @@ class Fig5Job:
             mz = np.where(b.feasible, b.msr, np.nan)
         else:
             mS = mz = np.full(n, np.nan)
+        rS = np.linspace(s_lo, s_hi, n)
+        if rec.feasible:
+            rS = np.unique(np.append(rS, rec.step_length))
+        rz = reach_top(problem, rec.speed, rS, z_lo, z_hi)
+        reach = np.isfinite(rz)
+        r_all = np.full(rS.size, np.nan)
+        r_feas = np.full(rS.size, np.nan)
+        if reach.any():
+            c = problem.score(rec.speed, rS[reach], rz[reach])
+            r_all[reach] = c.msr
+            r_feas[reach] = np.where(c.feasible, c.msr, np.nan)
         return Fig5Study(
             speed=rec.speed,
             step_length=grid.step_length,
@@ -202,7 +219,30 @@ class Fig5Job:
             slice_S_msr=mS,
             slice_z=sz,
             slice_z_msr=mz,
+            reach_S=rS,
+            reach_z=rz,
+            reach_msr=r_feas,
+            reach_msr_all=r_all,
         )
+
+
+def reach_top(
+    problem: Problem, speed: float, S: np.ndarray, z_lo: float, z_hi: float, iters: int = 48
+) -> np.ndarray:
+    """The highest z_c in [z_lo, z_hi] at which the legs reach, for each S [m] (NaN: none).
+
+    Bisection on the pruning constraints' margin (GC; pattern only, no kinematics),
+    which is >= 0 from z_lo up to the reach's top; ``iters`` halvings of the interval.
+    """
+    S = np.asarray(S, dtype=float)
+    lo, hi = np.full(S.size, float(z_lo)), np.full(S.size, float(z_hi))
+    ok_lo = problem.reach_margin(speed, S, lo) >= 0.0
+    top = problem.reach_margin(speed, S, hi) >= 0.0
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        ok = problem.reach_margin(speed, S, mid) >= 0.0
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+    return np.where(top, float(z_hi), np.where(ok_lo, lo, np.nan))
 
 
 StudyJob = RecordJob | BothVariantsJob | Fig5Job
@@ -289,6 +329,9 @@ class ReadingPlan:
     fig7_zero: Pick | None
     fig8: tuple[Pick, ...]
     baselines: dict[tuple[str, str], tuple[Pick, ...]]
+    fig7_map_speed: float | None = None
+    fig7_map: tuple[Pick, ...] = ()
+    fig7_map_zero: Pick | None = None
 
     def assemble(self, results: Mapping[StudyJob, Any]) -> ReadingStudy:
         """The :class:`ReadingStudy` from the plan's results."""
@@ -302,8 +345,20 @@ class ReadingPlan:
             self.fig7_zero.of(results) if self.fig7_zero is not None else None,
         )
         fig8 = Fig8Study(get(self.fig8), {k: get(v) for k, v in self.baselines.items()})
+        fig7_map = None
+        if self.fig7_map_speed is not None:
+            zero = self.fig7_map_zero
+            fig7_map = Fig7Study(
+                self.fig7_map_speed, get(self.fig7_map), zero.of(results) if zero else None
+            )
         return ReadingStudy(
-            self.name, self.options, results[self.fig5], Fig6Study(get(self.fig6)), fig7, fig8
+            self.name,
+            self.options,
+            results[self.fig5],
+            Fig6Study(get(self.fig6)),
+            fig7,
+            fig8,
+            fig7_map,
         )
 
 
@@ -328,8 +383,19 @@ def plan_reading(plan: StudyPlan, name: str) -> ReadingPlan:
     zero = None
     if 0.0 in cfg.fig7_etas:
         zero = Pick(prop(cfg.fig7_speed, 0.0).job, "relaxed")
+    low: dict = {}
+    if name in cfg.fig7_map_readings:
+        low = {
+            "fig7_map_speed": cfg.map_speed,
+            "fig7_map": tuple(prop(cfg.map_speed, e) for e in cfg.fig7_etas),
+            "fig7_map_zero": Pick(prop(cfg.map_speed, 0.0).job, "relaxed")
+            if 0.0 in cfg.fig7_etas
+            else None,
+        }
     base = plan.base.with_options(**READINGS[name]).options
-    options = {k: getattr(base, k) for k in ("force_convention", "coefficients", "regeneration")}
+    options = {
+        k: getattr(base, k) for k in ("model", "force_convention", "coefficients", "regeneration")
+    }
     return ReadingPlan(
         name=name,
         options=options,
@@ -340,6 +406,7 @@ def plan_reading(plan: StudyPlan, name: str) -> ReadingPlan:
         fig7_zero=zero,
         fig8=tuple(prop(V) for V in cfg.fig8_speeds),
         baselines=baselines,
+        **low,
     )
 
 

@@ -7,15 +7,41 @@ joint arrays have one entry per actuated joint of the problem's robot.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from gaitplan.search.optimizer import Optimum
+from gaitplan.scoring.limits import LIMIT_NAMES
+from gaitplan.search.optimizer import FeasibilityMap, Optimum
 
-#: Energy terms of the motor model (docs/model.md section 7): heat a tau^2,
-#: mechanical b tau qdot, viscous c qdot^2.
-TERMS = ("heat", "mechanical", "viscous")
+#: Energy terms: the paper's motor model (docs/model.md section 7: heat a tau^2,
+#: mechanical b tau qdot, viscous c qdot^2), and under the physical model the drive's
+#: parts (docs/model.md, "Physical model": heat R_a i^2, mechanical tau qd, viscous
+#: F_v omega_m^2, and the gear, rotor and Coulomb parts, zero under the paper's model).
+TERMS = ("heat", "mechanical", "viscous", "gear", "rotor", "coulomb")
+
+
+def stopped_by(grid: FeasibilityMap | None) -> tuple[str, ...]:
+    """The constraints that rule out every reachable point of an optimiser's coarse grid.
+
+    Those that, each on its own, rule out every grid point the legs reach and the
+    other constraints allow (dropping it alone would leave a gait), else every
+    constraint violated somewhere the legs reach; empty when a point is feasible.
+    """
+    if grid is None or grid.feasible.any():
+        return ()
+    ok = grid.ok
+    pruning = {c.name for c in grid.constraints if c.prunes} or {"geometry"} & set(ok)
+    reach = np.logical_and.reduce([ok[n] for n in pruning]) if pruning else True
+    judged = [n for n in ok if n not in pruning]
+    out = []
+    for name in judged:
+        others = np.logical_and.reduce([reach, *(ok[n] for n in judged if n != name)])
+        if np.any(others) and not np.any(others & ok[name]):
+            out.append(name)
+    if not out:
+        out = [n for n in judged if not np.all(ok[n] | ~reach)]
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -42,6 +68,19 @@ class OptimumRecord:
     mechanical: np.ndarray
     viscous: np.ndarray
     energy: np.ndarray
+    gear: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rotor: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    coulomb: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: when infeasible: what rules out every reachable point of the grid (:func:`stopped_by`)
+    stopped_by: tuple[str, ...] = ()
+    #: at the optimum: each joint or actuator limit's worst value over its limit (the
+    #: utilisation, 1 at the limit; the joint-position excursion [rad] for ``joint_position``)
+    limits: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def step_rate(self) -> float:
+        """Steps per second V / S* [1/s] (NaN when infeasible)."""
+        return self.speed / self.step_length if self.feasible else math.nan
 
     @staticmethod
     def from_optimum(
@@ -53,6 +92,16 @@ class OptimumRecord:
         """
         r = opt.result
         nan_joints = np.full(n_joints, np.nan)
+
+        def joints(name: str) -> np.ndarray:
+            if r is None:
+                return nan_joints
+            v = np.asarray(getattr(r, name))
+            return v if v.size else np.zeros(n_joints)
+
+        limits = {}
+        if r is not None:
+            limits = {n: float(c.worst) for n, c in r.constraints.items() if n in LIMIT_NAMES}
         return OptimumRecord(
             method=method,
             variant=variant,
@@ -66,16 +115,24 @@ class OptimumRecord:
             binding=tuple(opt.binding),
             zmp_worst=float(r.constraints["zmp"].worst) if r is not None else math.nan,
             joint_names=tuple(r.joint_names) if r is not None else (),
-            heat=np.asarray(r.joint_heat) if r is not None else nan_joints,
-            mechanical=np.asarray(r.joint_mechanical) if r is not None else nan_joints,
-            viscous=np.asarray(r.joint_viscous) if r is not None else nan_joints,
-            energy=np.asarray(r.joint_energy) if r is not None else nan_joints,
+            heat=joints("joint_heat"),
+            mechanical=joints("joint_mechanical"),
+            viscous=joints("joint_viscous"),
+            energy=joints("joint_energy"),
+            gear=joints("joint_gear"),
+            rotor=joints("joint_rotor"),
+            coulomb=joints("joint_coulomb"),
+            stopped_by=() if opt.feasible else stopped_by(opt.grid),
+            limits=limits,
         )
 
     def msr_terms(self) -> dict[str, np.ndarray]:
         """Each term's share of J per joint, E_term / (m g S) [-] (n_joints,) each."""
         scale = self.msr / self.energy_J if self.energy_J else math.nan
-        return {t: getattr(self, t) * scale for t in TERMS}
+        n = len(self.heat)
+        return {
+            t: (getattr(self, t) if getattr(self, t).size else np.zeros(n)) * scale for t in TERMS
+        }
 
 
 @dataclass(frozen=True)
@@ -96,6 +153,11 @@ class Fig5Study:
     slice_S_msr: np.ndarray  # J there, NaN where infeasible
     slice_z: np.ndarray  # z_c samples at S* [m]
     slice_z_msr: np.ndarray  # J there, NaN where infeasible
+    # J along the reach: at each S the highest z_c the legs reach (NaN where none)
+    reach_S: np.ndarray = field(default_factory=lambda: np.zeros(0))  # [m]
+    reach_z: np.ndarray = field(default_factory=lambda: np.zeros(0))  # [m]
+    reach_msr: np.ndarray = field(default_factory=lambda: np.zeros(0))  # NaN where infeasible
+    reach_msr_all: np.ndarray = field(default_factory=lambda: np.zeros(0))  # feasible or not
 
 
 @dataclass(frozen=True)
@@ -143,6 +205,7 @@ class ReadingStudy:
     fig6: Fig6Study
     fig7: Fig7Study
     fig8: Fig8Study
+    fig7_map: Fig7Study | None = None  # the eta study at the map speed (some readings)
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from importlib.resources import files
 from string import Template
 
 from gaitplan.exceptions import ResultFileError
+from gaitplan.studies.records import TERMS
 from gaitplan.studies.summary import READING_TITLES
 from gaitplan.studies.verdicts import HOLDS
 
@@ -29,6 +30,7 @@ CLAIM_LABELS = {
     "binds; one minimum in S and z_c",
     "2": "2. min J lowest near 1.7 m/s; S* grows, z_c* falls with V",
     "3": "3. at 1.7 m/s min J falls with eta; eta 0.8 saves ~18 %",
+    "3_map": "3 at the map speed (readings whose robot does not walk at 1.7 m/s)",
     "4": "4. proposed beats both baselines at every V, more at low V (SC enforced)",
     "4_relaxed": "4'. the same, SC relaxed for the baselines",
 }
@@ -51,8 +53,8 @@ def _pct(x) -> str:
     return "-" if x is None else f"{100 * x:.1f} %"
 
 
-def _verdict_cell(v: dict) -> str:
-    return f"**{v['verdict']}**"
+def _verdict_cell(v: dict | None) -> str:
+    return "-" if v is None else f"**{v['verdict']}**"
 
 
 def _checks(v: dict) -> str:
@@ -89,7 +91,11 @@ def render_report(summary: dict, fig_prefix: str = ".") -> str:
     head = "| claim (the paper's section IV) | " + " | ".join(names) + " |"
     verdicts = [head, "|---|" + "---|" * len(names)]
     for k, label in CLAIM_LABELS.items():
-        cells = [_verdict_cell(s["readings"][n]["verdicts"][k]) for n in names]
+        cells = [_verdict_cell(s["readings"][n]["verdicts"].get(k)) for n in names]
+        if k == "3_map":
+            if not any(c != "-" for c in cells):
+                continue
+            label = f"3 at V = {cfg['map_speed']:g} m/s (readings whose robot does not walk at 1.7)"
         verdicts.append(f"| {label} | " + " | ".join(cells) + " |")
     fields = {
         "command": s["command"],
@@ -104,6 +110,7 @@ def render_report(summary: dict, fig_prefix: str = ".") -> str:
         "claim4_body": _claim4(s, names),
         "energy_table": _energy_table(s, names),
         "reasons": _reasons(s, names),
+        "physical_body": _physical(s),
         **_sensitivity(s),
         "data": "\n".join([DATA_BEGIN, json.dumps(s, separators=(",", ":")), DATA_END]),
     }
@@ -137,6 +144,7 @@ def _settings_rows(cfg: dict) -> str:
         f"| Fig. 6 | V = {_speeds(cfg['fig6_speeds'])} m/s |",
         f"| Fig. 7 | V = {cfg['fig7_speed']} m/s, eta = {_speeds(cfg['fig7_etas'])} |",
         f"| Fig. 8 | V = {_speeds(cfg['fig8_speeds'])} m/s |",
+        *_physical_settings_rows(cfg),
         f"| sensitivity | F_v in {cfg['sens_F_v']} N m s/rad x regeneration in "
         f"{cfg['sens_regeneration']}; V = {_speeds(cfg['sens_speeds'])} m/s, eta "
         f"{_speeds(cfg['sens_etas'])} at {cfg['fig7_speed']} m/s; map "
@@ -145,11 +153,33 @@ def _settings_rows(cfg: dict) -> str:
     return "\n".join(rows)
 
 
+def _physical_settings_rows(cfg: dict) -> list[str]:
+    """The physical reading's drive, bus and added constraints (none without that reading)."""
+    phys = cfg.get("physical")
+    if not phys:
+        return []
+    m, bus = phys["motors"][0], phys["bus"]
+
+    def lim(x, unit, scale=1.0):
+        return "none" if x is None else f"{x * scale:g} {unit}"
+
+    return [
+        f"| physical reading: drive ({m['joint']}; every joint the same unless summary.json "
+        f"says otherwise) | eta_g = {m['eta_g']}, J_m = {m['J_m']} kg m^2, tau_c = {m['tau_c']} "
+        f"N m, F_v = {m['F_v']} N m s/rad; U_supply {lim(m['U_supply'], 'V')}, omega_max "
+        f"{lim(m['omega_max'], 'rpm', 60 / (2 * 3.141592653589793))}, I_peak "
+        f"{lim(m['I_peak'], 'A')}, I_cont {lim(m['I_cont'], 'A')}; bus eps = "
+        f"{bus['regeneration_efficiency']} |",
+        f"| physical reading: constraints | {', '.join(phys['constraints'])} |",
+    ]
+
+
 def _claim1(s: dict, names: list[str]) -> dict[str, str]:
     table = [
         "| reading | optimum S*, z_c*, J* | binding | GC at large-S edge, upper half | "
-        "YML at large-S edge, lower half | FFL cells on boundary | along S | along z_c |",
-        "|---|---|---|---|---|---|---|---|",
+        "YML at large-S edge, lower half | FFL cells on boundary | along S | along z_c | "
+        "along the reach |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for n in names:
         r = s["readings"][n]
@@ -160,7 +190,8 @@ def _claim1(s: dict, names: list[str]) -> dict[str, str]:
             f"{_f(o['msr'])} | {o['binding'] or '(interior)'} | "
             f"{_share_text(num, 'large_z', 'geometry')} | {_share_text(num, 'small_z', 'yaw')} | "
             f"{num['friction_on_boundary']} of {num['boundary_cells']} | "
-            f"{_slice_text(num['slice_S'])} | {_slice_text(num['slice_z'])} |"
+            f"{_slice_text(num['slice_S'])} | {_slice_text(num['slice_z'])} | "
+            f"{_reach_text(num.get('slice_reach'))} |"
         )
     lines = []
     for n in names:
@@ -220,6 +251,21 @@ def _claim3(s: dict, names: list[str]) -> str:
                 f"{e7['delta_msr']:+.4f} comes from (joint kind summed over both legs, term, "
                 f"delta J): {_contrib_text(e7['largest'])}.\n"
             )
+        if "fig7_map" in r:
+            v = r["verdicts"]["3_map"]
+            num = v["numbers"]
+            fig = _fig(s, n, "fig7_map_png")
+            out.append(
+                f"The same study at V = {r['fig7_map_speed']:g} m/s (the map speed, where this "
+                f"reading's robot walks): {_verdict_cell(v)} ({_checks(v)}): J* "
+                f"{_f(num['msr_low'])} at eta = {num['eta_low']}, {_f(num['msr_high'])} at eta = "
+                f"{num['eta_high']}: saving {_pct(num['saving'])}; least J* at eta = "
+                f"{_f(num['eta_best'], '.1f')}. Figure: [{fig}]({fig}).\n"
+            )
+            out.append(_optimum_table(r["fig7_map"], "eta", "eta", ".1f"))
+            z = r["fig7_map_zero_relaxed"]
+            if z is not None:
+                out.append(f"eta = 0 with SC relaxed: J* {_opt_cell(z)}.\n")
     return "\n".join(out)
 
 
@@ -233,7 +279,9 @@ def _claim4(s: dict, names: list[str]) -> str:
             num = v["numbers"]
             out.append(
                 f"- {label}: {_verdict_cell(v)} ({_checks(v)}): proposed lower at "
-                f"{num['n_beaten']} of {num['n_speeds']} speeds; margin 1 - J_prop / "
+                f"{num['n_beaten']} of {num['n_speeds']} speeds"
+                + _no_gait_text(num)
+                + "; margin 1 - J_prop / "
                 f"min(J_1, J_2) {_pct(num['margin_low_speed'])} at the lowest V, "
                 f"{_pct(num['margin_high_speed'])} at the highest."
             )
@@ -265,15 +313,17 @@ def _claim4(s: dict, names: list[str]) -> str:
 
 def _energy_table(s: dict, names: list[str]) -> str:
     out = [
-        "| reading | V [m/s] | J* | heat | mechanical | viscous | largest contributions |",
-        "|---|---|---|---|---|---|---|",
+        "| reading | V [m/s] | J* | heat | mechanical | viscous | gear | rotor | Coulomb | "
+        "largest contributions |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for n in names:
         for e in s["readings"][n]["energy"]["fig6"]:
             sh = e["shares"]
             out.append(
                 f"| {n} | {e['speed']:.1f} | {_f(e['msr'])} | {_f(sh['heat'])} | "
-                f"{_f(sh['mechanical'])} | {_f(sh['viscous'])} | {_contrib_text(e['largest'])} |"
+                f"{_f(sh['mechanical'])} | {_f(sh['viscous'])} | {_f(sh['gear'])} | "
+                f"{_f(sh['rotor'])} | {_f(sh['coulomb'])} | {_contrib_text(e['largest'])} |"
             )
     return "\n".join(out)
 
@@ -326,6 +376,19 @@ def _slice_text(d: dict) -> str:
     return f"min at {d['argmin']:.3f} m, {where} [{d['lo']:.3f}, {d['hi']:.3f}]"
 
 
+def _reach_text(r: dict | None) -> str:
+    if not r:
+        return "-"
+    a = r["all"]
+    if a["argmin"] is None:
+        return "no reachable S"
+    where = "interior" if a["interior"] else "at an end"
+    return (
+        f"least J at S = {a['argmin']:.3f} m ({where} of [{a['lo']:.3f}, {a['hi']:.3f}], "
+        f"constraints aside); feasible: {_slice_text(r['feasible'])}"
+    )
+
+
 def _opt_cell(o: dict) -> str:
     if not o["feasible"]:
         return "infeasible"
@@ -340,18 +403,155 @@ def _relaxed_cell(o: dict) -> str:
 
 def _optimum_table(rows: list[dict], label: str, key: str, fmt: str) -> str:
     out = [
-        f"| {label} | S* [m] | z_c* [m] | T [s] | J* | binding | J share heat | "
-        "mechanical | viscous |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"| {label} | S* [m] | z_c* [m] | T [s] | steps/s | J* | binding | J share heat | "
+        "mechanical | viscous | gear, rotor, Coulomb |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for o in rows:
         if not o["feasible"]:
-            out.append(f"| {o[key]:{fmt}} | infeasible | | | | | | | |")
+            why = f" (no gait: {o['stopped_by']})" if o.get("stopped_by") else ""
+            out.append(f"| {o[key]:{fmt}} | infeasible{why} | | | | | | | | | |")
             continue
         out.append(
             f"| {o[key]:{fmt}} | {_f(o['step_length'], '.3f')} | {_f(o['com_height'], '.3f')} | "
-            f"{_f(o['step_time'], '.3f')} | {_f(o['msr'])} | {o['binding'] or '(interior)'} | "
-            f"{_f(o['msr_heat'])} | {_f(o['msr_mechanical'])} | {_f(o['msr_viscous'])} |"
+            f"{_f(o['step_time'], '.3f')} | {_f(o['step_rate'], '.2f')} | {_f(o['msr'])} | "
+            f"{o['binding'] or '(interior)'} | {_f(o['msr_heat'])} | "
+            f"{_f(o['msr_mechanical'])} | {_f(o['msr_viscous'])} | {_f(_losses(o))} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def _losses(o: dict):
+    """The drive's gear, rotor and Coulomb parts of J* together (physical model)."""
+    parts = [o.get(f"msr_{t}") for t in ("gear", "rotor", "coulomb")]
+    return None if any(x is None for x in parts) else sum(parts)
+
+
+def _no_gait_text(num: dict) -> str:
+    n = num.get("n_no_gait")
+    return f" (left out: {n} speeds where no method walks)" if n else ""
+
+
+def _walking(rows: list[dict]) -> list[dict]:
+    return [o for o in rows if o["feasible"]]
+
+
+def _physical(s: dict) -> str:
+    """What the physical reading changes against the default one, with its numbers."""
+    rd = s["readings"]
+    if "physical" not in rd or "default" not in rd:
+        return ""
+    p, d = rd["physical"], rd["default"]
+    out = ["## What the physical model changes\n"]
+    # 1. the optimum at the map speed
+    po, do = p["fig5"]["optimum"], d["fig5"]["optimum"]
+    rp = p["verdicts"]["1"]["numbers"].get("slice_reach") or {}
+    rd_ = d["verdicts"]["1"]["numbers"].get("slice_reach") or {}
+    if po["feasible"]:
+        reach = ""
+        if rp and rp["all"]["argmin"] is not None:
+            a = rp["all"]
+            reach = (
+                f" Along the reach (at each S the highest z_c the legs reach, where the "
+                f"optimum lies) J has its least value at S = {a['argmin']:.3f} m, "
+                f"{'inside' if a['interior'] else 'at an end of'} [{a['lo']:.3f}, "
+                f"{a['hi']:.3f}] m, constraints aside; at S = {rp['S_first']:.3f} m it is "
+                f"{rp['msr_first']:.4f}"
+            )
+            if rd_ and rd_["all"]["argmin"] is not None:
+                reach += (
+                    f" (default reading: least at S = {rd_['all']['argmin']:.3f} m, "
+                    f"{'inside' if rd_['all']['interior'] else 'the end'} of its range)"
+                )
+            reach += "."
+        out.append(
+            f"- **An interior optimum in S at V = {s['settings']['map_speed']:g} m/s.** "
+            f"Default reading: S* = {_f(do['step_length'], '.3f')} m, z_c* = "
+            f"{_f(do['com_height'], '.3f')} m, {_f(do['step_rate'], '.1f')} steps/s, held by "
+            f"{do['binding'] or 'nothing'}. Physical: S* = {po['step_length']:.3f} m, z_c* = "
+            f"{po['com_height']:.3f} m, {po['step_rate']:.2f} steps/s, J* = {po['msr']:.4f}, "
+            f"held by {po['binding'] or 'nothing (interior)'}." + reach + " Short steps now "
+            "cost: the drive's losses that grow with joint speed (gear, Coulomb, viscous) and "
+            "the current and voltage of fast stepping."
+        )
+    else:
+        out.append(f"- **The optimum at V = {s['settings']['map_speed']:g} m/s:** no gait.")
+    # 2. top speed
+    f6 = p["fig6"]
+    walk = _walking(f6)
+    if walk:
+        top = max(walk, key=lambda o: o["speed"])
+        above = [o for o in f6 if o["speed"] > top["speed"]]
+        nxt = min(above, key=lambda o: o["speed"]) if above else None
+        stop = (
+            f"at {nxt['speed']:g} m/s no gait: every reachable point of the optimiser's grid "
+            f"is ruled out by {nxt['stopped_by'] or 'the constraints together'}"
+            if nxt is not None
+            else "it walks at every speed of the study"
+        )
+        best = min(walk, key=lambda o: o["msr"])
+        out.append(
+            f"- **A top speed.** The default reading walks at all {len(d['fig6'])} speeds, J* "
+            f"falling like 1/V to the fastest. Physical: feasible at {len(walk)} of {len(f6)} "
+            f"speeds, up to **{top['speed']:g} m/s** (S* = {top['step_length']:.3f} m, z_c* = "
+            f"{top['com_height']:.3f} m, {top['step_rate']:.2f} steps/s, held by "
+            f"{top['binding'] or 'nothing'}; largest limit use there: {top['top_limit'] or '-'} "
+            f"{_f(top['top_limit_use'], '.3f')}); {stop}. The least J* of the feasible "
+            f"speeds is {best['msr']:.4f} at {best['speed']:g} m/s; S* goes from "
+            f"{walk[0]['step_length']:.3f} m at {walk[0]['speed']:g} m/s to "
+            f"{walk[-1]['step_length']:.3f} m at {walk[-1]['speed']:g} m/s and the step rate "
+            f"from {walk[0]['step_rate']:.2f} to {walk[-1]['step_rate']:.2f} steps/s."
+        )
+    else:
+        out.append("- **Top speed:** no feasible gait at any speed of the study.")
+    # 3. the eta study
+    v3 = p["verdicts"]["3"]
+    line = f"- **The eta study.** At {s['settings']['fig7_speed']:g} m/s (the paper's speed): "
+    if v3["verdict"] == "no gait":
+        stops = sorted({o["stopped_by"] for o in p["fig7"] if o["stopped_by"]})
+        line += f"no gait at any eta (ruled out by {', '.join(stops) or 'the constraints'})."
+    else:
+        line += f"{v3['verdict']}, saving {_pct(v3['numbers']['saving'])}."
+    if "fig7_map" in p:
+        vm = p["verdicts"]["3_map"]["numbers"]
+        w7 = _walking(p["fig7_map"])
+        line += (
+            f" At {p['fig7_map_speed']:g} m/s: J* "
+            + ", ".join(f"{o['msr']:.4f} (eta {o['eta']:g})" for o in w7)
+            + f"; eta {vm['eta_high']:g} against {vm['eta_low']:g}: saving "
+            f"{_pct(vm['saving'])}"
+            + (" (eta 0 with SC relaxed)" if vm["eta0_sc_relaxed"] else "")
+            + f"; least J* at eta {_f(vm['eta_best'], '.1f')}."
+        )
+    out.append(line)
+    # 4. the baselines
+    rows = [r for r in p["fig8"] if r["proposed"]["feasible"]
+            or r["natural1/sc"]["feasible"] or r["natural2/sc"]["feasible"]]  # fmt: skip
+    if rows:
+        cells = []
+        for r in rows:
+            j = [r[k]["msr"] if r[k]["feasible"] else None
+                 for k in ("proposed", "natural1/sc", "natural2/sc")]  # fmt: skip
+            text = " / ".join("infeasible" if x is None else f"{x:.4f}" for x in j)
+            cells.append(f"{r['speed']:g} m/s: {text}")
+        v4 = p["verdicts"]["4"]
+        out.append(
+            "- **The natural-ZMP baselines** (J* proposed / method 1 / method 2, SC enforced, "
+            "where some method walks): " + "; ".join(cells) + f". Claim 4: {v4['verdict']} "
+            f"(proposed lower at {v4['numbers']['n_beaten']} of {v4['numbers']['n_speeds']})."
+        )
+    # 5. where the energy goes
+    if po["feasible"]:
+        parts = ", ".join(
+            f"{t} {_pct(_frac(po, t))}"
+            for t in ("heat", "mechanical", "gear", "coulomb", "viscous", "rotor")
+        )
+        lost = 1.0 - sum(_frac(po, t) or 0.0 for t in TERMS)
+        out.append(
+            f"- **Where the energy goes** at the V = {s['settings']['map_speed']:g} m/s "
+            f"optimum (each part of the joints' electrical energy over m g S, as a share of "
+            f"J* = {po['msr']:.4f}): {parts}; braking energy the bus does not return "
+            f"{_pct(lost)}."
         )
     return "\n".join(out) + "\n"
 

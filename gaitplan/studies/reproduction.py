@@ -96,6 +96,12 @@ def reproduce(
     return summary
 
 
+def _physical_problem(plan: StudyPlan, readings: dict) -> Problem | None:
+    """The problem of the physical reading's Fig. 5 (None without that reading)."""
+    r = readings.get("physical")
+    return plan.problems[r.fig5.problem_key] if r is not None else None
+
+
 def _run(
     folder: ResultFolder,
     quick: bool,
@@ -130,7 +136,7 @@ def _run(
         "quick": bool(quick),
         "workers": n_workers,
         "n_jobs": len(plan.jobs),
-        "settings": study_settings(cfg, base),
+        "settings": study_settings(cfg, base, _physical_problem(plan, readings)),
         "readings": {},
         "sensitivity": [sensitivity_summary(r) for r in rows],
     }

@@ -11,10 +11,13 @@ from dataclasses import dataclass, field
 from gaitplan.exceptions import ParameterError
 from gaitplan.search.optimizer import Bounds
 
-#: Model readings of the study: name -> ModelOptions changes.
+#: Model readings of the study: name -> ModelOptions changes of the paper's model. "physical"
+#: is the physical model (docs/model.md, "Physical model") on the paper's robot, with the
+#: default force convention and coefficients (the printed ones are the paper model's).
 READINGS: dict[str, dict] = {
     "default": {},
     "as_printed": {"force_convention": "as_printed", "coefficients": "as_printed"},
+    "physical": {"model": "physical"},
 }
 #: The pattern methods the studies compare (Fig. 8): the proposed one and the two baselines.
 BASELINES = ("natural1", "natural2")
@@ -43,6 +46,9 @@ class StudySettings:
     sens_etas: tuple[float, ...] = (0.0, 0.8)  # [-], at fig7_speed
     sens_map_shape: tuple[int, int] = (24, 16)
     bounds: Bounds = field(default_factory=Bounds)
+    #: readings whose eta study (Fig. 7) is also run at the map speed: under the physical
+    #: model the robot does not walk at fig7_speed (its top speed is lower)
+    fig7_map_readings: tuple[str, ...] = ("physical",)
 
     def __post_init__(self) -> None:
         for name in ("fig6_speeds", "fig8_speeds", "sens_speeds"):
@@ -57,6 +63,9 @@ class StudySettings:
             v = getattr(self, name)
             if len(v) != 2 or min(v) < 3:
                 raise ParameterError(name, v, "(n_S, n_z) with both >= 3")
+        unknown = sorted(set(self.fig7_map_readings) - set(READINGS))
+        if unknown:
+            raise ParameterError("fig7_map_readings", unknown, f"names among {list(READINGS)}")
         if self.slice_points < 5:
             raise ParameterError("slice_points", self.slice_points, ">= 5")
 

@@ -33,15 +33,24 @@ from gaitplan.studies.verdicts import Verdict, reading_verdicts
 READING_TITLES = {
     "default": "default (physical forces, consistent coefficients)",
     "as_printed": "as printed (force convention and coefficients as printed)",
+    "physical": "physical (the physical model: drive losses and the motors' limits)",
 }
 
 
-def study_settings(cfg: StudySettings, problem: Problem) -> dict:
+def study_settings(cfg: StudySettings, problem: Problem, physical: Problem | None = None) -> dict:
     """The study settings and the base problem's provenance record (its method aside: the
-    studies set it), for the summary."""
+    studies set it), for the summary; with ``physical`` (the physical reading's problem) its
+    motors, bus and constraint names under ``physical``."""
     d = asdict(cfg)
     d["problem"] = {**copy.deepcopy(problem.settings()), "bounds": asdict(cfg.bounds)}
     d["problem"]["options"].pop("method", None)
+    if physical is not None:
+        ps = physical.settings()
+        d["physical"] = {
+            "motors": copy.deepcopy(ps["motors"]),
+            "bus": dict(ps["bus"]),
+            "constraints": list(physical.constraint_names),
+        }
     return d
 
 
@@ -69,6 +78,7 @@ def round_floats(obj, sig: int = 6):
 def record_row(o: OptimumRecord) -> dict:
     """One optimum as a flat row (CSV and summary), with each energy term's share of J*."""
     shares = term_shares(o) if o.feasible else dict.fromkeys(TERMS, math.nan)
+    top = max(o.limits.items(), key=lambda kv: kv[1], default=("", math.nan))
     return {
         "method": o.method,
         "variant": o.variant,
@@ -82,6 +92,10 @@ def record_row(o: OptimumRecord) -> dict:
         "binding": ";".join(o.binding),
         "zmp_worst_mm": 1e3 * o.zmp_worst,
         **{f"msr_{t}": shares[t] for t in TERMS},
+        "step_rate": o.step_rate,
+        "stopped_by": ";".join(o.stopped_by),
+        "top_limit": top[0] if o.feasible else "",
+        "top_limit_use": top[1] if o.feasible else math.nan,
     }
 
 
@@ -103,6 +117,8 @@ def record_json(o: OptimumRecord) -> dict:
     d = record_row(o)
     d["binding"] = list(o.binding)
     d["energy_J"] = o.energy_J
+    d["stopped_by"] = list(o.stopped_by)
+    d["limits"] = dict(o.limits)
     d["joints"] = {
         n: {t: getattr(o, t)[i] for t in (*TERMS, "energy")} for i, n in enumerate(o.joint_names)
     }
@@ -118,7 +134,7 @@ def write_reading(r: ReadingStudy, folder: Path) -> dict[str, str]:
     f5 = r.fig5
     grid = FeasibilityMap(f5.speed, f5.step_length, f5.com_height, f5.msr, f5.feasible, f5.ok)
     cut = grid.cut_by()
-    names = list(f5.ok)  # the map's constraints, in the order cut_by indexes
+    names = list(f5.ok)
     rows = []
     for iz, z in enumerate(f5.com_height):
         for i_s, s in enumerate(f5.step_length):
@@ -133,6 +149,8 @@ def write_reading(r: ReadingStudy, folder: Path) -> dict[str, str]:
               for x, y in zip(f5.slice_S, f5.slice_S_msr, strict=True)]  # fmt: skip
     slices += [{"axis": "z_c", "step_length": f5.optimum.step_length, "com_height": x, "msr": y}
                for x, y in zip(f5.slice_z, f5.slice_z_msr, strict=True)]  # fmt: skip
+    slices += [{"axis": "reach", "step_length": x, "com_height": z, "msr": y}
+               for x, z, y in zip(f5.reach_S, f5.reach_z, f5.reach_msr, strict=True)]  # fmt: skip
     files["fig5_slices_csv"] = write_csv(folder / "fig5_slices.csv", slices).name
     title = READING_TITLES.get(r.name, r.name)
     files["fig5_png"] = plot_feasibility(
@@ -165,12 +183,24 @@ def write_reading(r: ReadingStudy, folder: Path) -> dict[str, str]:
         rows7 = [record_row(r.fig7.zero_relaxed)]
         write_csv(folder / "fig7_eta0_sc_relaxed.csv", rows7)
         files["fig7_eta0_csv"] = "fig7_eta0_sc_relaxed.csv"
+    f7m = r.fig7_map
+    if f7m is not None:
+        rows7 = [record_row(o) for o in f7m.optima]
+        if f7m.zero_relaxed is not None:
+            rows7.append(record_row(f7m.zero_relaxed))
+        files["fig7_map_csv"] = write_csv(folder / "fig7_eta_map_speed.csv", rows7).name
+        files["fig7_map_png"] = plot_eta(
+            f7m,
+            folder / "fig7_eta_map_speed.png",
+            title=f"Fig. 7 at V = {f7m.speed} m/s (the map speed), reading: {title}",
+        ).name
     every = {
         "reading": r.name,
         "options": r.options,
         "fig5_optimum": record_json(f5.optimum),
         "fig6": [record_json(o) for o in r.fig6.optima],
         "fig7": [record_json(o) for o in r.fig7.optima],
+        "fig7_map_speed": [record_json(o) for o in f7m.optima] if f7m is not None else [],
         "fig8_proposed": [record_json(o) for o in r.fig8.proposed],
         "fig8_baselines": {
             f"{m}/{v}": [record_json(o) for o in opts] for (m, v), opts in r.fig8.baselines.items()
@@ -245,9 +275,23 @@ def reading_summary(r: ReadingStudy, files: dict[str, str]) -> dict:
         "fig6": [record_row(o) for o in f6],
         "fig7": [record_row(o) for o in r.fig7.optima],
         "fig7_zero_relaxed": record_row(z7) if z7 is not None else None,
+        **_fig7_map_summary(r),
         "fig8": fig8,
         "verdicts": {str(k): _verdict_json(v) for k, v in verdicts.items()},
         "energy": energy,
+    }
+
+
+def _fig7_map_summary(r: ReadingStudy) -> dict:
+    """The eta study at the map speed, where the reading has one."""
+    f = r.fig7_map
+    if f is None:
+        return {}
+    z = f.zero_relaxed
+    return {
+        "fig7_map_speed": f.speed,
+        "fig7_map": [record_row(o) for o in f.optima],
+        "fig7_map_zero_relaxed": record_row(z) if z is not None else None,
     }
 
 

@@ -12,11 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.studies.records import Fig5Study, OptimumRecord, ReadingStudy
 
-#: Verdict values.
-HOLDS, PARTLY, FAILS = "holds", "partly", "does not hold"
+#: Verdict values; NO_GAIT: the claim cannot be tested, the robot has no feasible gait there.
+HOLDS, PARTLY, FAILS, NO_GAIT = "holds", "partly", "does not hold", "no gait"
 #: The paper's numbers the claims are compared with.
 PAPER_BEST_SPEED = 1.7  # [m/s], Fig. 6
 PAPER_ETA_SAVING = 0.18  # [-], Fig. 7, eta 0.8 vs 0
@@ -136,7 +135,7 @@ def fig5_numbers(f: Fig5Study) -> dict:
                 n_rows[f"at_bound_{part}"] += 1
                 continue
             n_rows[part] += 1
-            for n in CONSTRAINT_NAMES:
+            for n in f.ok:
                 if not f.ok[n][iz, i_s + 1]:
                     edge[part][n] = edge[part].get(n, 0) + 1
     pad = np.pad(feas, 1)
@@ -145,6 +144,17 @@ def fig5_numbers(f: Fig5Study) -> dict:
     o = f.optimum
     s_min = single_interior_minimum(f.slice_S, f.slice_S_msr, o.step_length)
     z_min = single_interior_minimum(f.slice_z, f.slice_z_msr, o.com_height)
+    reach: dict = {}
+    if f.reach_S.size:
+        fin = np.isfinite(f.reach_msr_all)
+        reach = {
+            "feasible": single_interior_minimum(f.reach_S, f.reach_msr, o.step_length),
+            "all": single_interior_minimum(f.reach_S[fin], f.reach_msr_all[fin], o.step_length)
+            if fin.any()
+            else single_interior_minimum(f.reach_S, f.reach_msr_all, o.step_length),
+            "S_first": float(f.reach_S[fin][0]) if fin.any() else math.nan,
+            "msr_first": float(f.reach_msr_all[fin][0]) if fin.any() else math.nan,
+        }
     return {
         "speed": f.speed,
         "edge_cuts": edge,
@@ -160,6 +170,7 @@ def fig5_numbers(f: Fig5Study) -> dict:
         },
         "slice_S": s_min,
         "slice_z": z_min,
+        "slice_reach": reach,
     }
 
 
@@ -204,6 +215,7 @@ def claim2_verdict(speeds, msr, S, z, near: float = 0.2, min_change: float = 0.0
     rs, rz = _rank_corr(speeds, S), _rank_corr(speeds, z)
     dS = float(S[fin][-1] - S[fin][0]) if fin.sum() >= 2 else math.nan
     dz = float(z[fin][-1] - z[fin][0]) if fin.sum() >= 2 else math.nan
+    top = float(speeds[fin].max()) if fin.any() else math.nan
     checks = {
         f"lowest min J near {PAPER_BEST_SPEED} m/s": bool(
             abs(best - PAPER_BEST_SPEED) <= near + 1e-9
@@ -219,8 +231,9 @@ def claim2_verdict(speeds, msr, S, z, near: float = 0.2, min_change: float = 0.0
         "S_change": dS,
         "z_change": dz,
         "n_infeasible": int((~fin).sum()),
+        "top_speed": top,
     }
-    return Verdict(2, _combine(checks), checks, numbers)
+    return Verdict(2, _combine(checks) if fin.any() else NO_GAIT, checks, numbers)
 
 
 def claim3_verdict(etas, msr, msr_zero_relaxed: float = math.nan, tol: float = 0.06) -> Verdict:
@@ -254,20 +267,30 @@ def claim3_verdict(etas, msr, msr_zero_relaxed: float = math.nan, tol: float = 0
         "msr_high": float(msr[i1]),
         "eta0_sc_relaxed": stand_in,
         "eta_best": float(etas[fin][np.argmin(msr[fin])]) if fin.any() else math.nan,
+        "n_infeasible": int((~fin).sum()),
     }
-    return Verdict(3, _combine(checks), checks, numbers)
+    return Verdict(3, _combine(checks) if fin.any() else NO_GAIT, checks, numbers)
 
 
 def claim4_verdict(speeds, proposed, natural1, natural2) -> Verdict:
     """Claim 4 (Fig. 8): the proposed J is below both baselines' at every V, more so at low V.
 
-    A baseline with no feasible gait (NaN) counts as beaten. The margin is
+    Speeds at which no method has a feasible gait are left out (``n_no_gait``); a
+    baseline with no feasible gait (NaN) counts as beaten. The margin is
     1 - J_proposed / min(J_1, J_2); "more so at low speed" asks the margin at the
     lowest V to be positive and exceed that at the highest, and a negative rank
     correlation with V.
     """
     speeds = np.asarray(speeds, float)
     p, a, b = (np.asarray(x, float) for x in (proposed, natural1, natural2))
+    walks = np.isfinite(p) | np.isfinite(a) | np.isfinite(b)
+    n_no_gait = int((~walks).sum())
+    if not walks.any():
+        numbers = {"n_speeds": 0, "n_no_gait": n_no_gait, "n_beaten": 0, "speeds_not_beaten": [],
+                   "margin": [], "margin_low_speed": math.nan, "margin_high_speed": math.nan,
+                   "rank_corr": math.nan}  # fmt: skip
+        return Verdict(4, NO_GAIT, {}, numbers)
+    speeds, p, a, b = speeds[walks], p[walks], a[walks], b[walks]
     best_base = np.fmin(a, b)
     beats = np.isfinite(p) & (~np.isfinite(best_base) | (p < best_base))
     margin = np.where(np.isfinite(best_base), 1.0 - p / best_base, np.nan)
@@ -280,6 +303,7 @@ def claim4_verdict(speeds, proposed, natural1, natural2) -> Verdict:
     }
     numbers = {
         "n_speeds": int(speeds.size),
+        "n_no_gait": n_no_gait,
         "n_beaten": int(beats.sum()),
         "speeds_not_beaten": [float(v) for v in speeds[~beats]],
         "margin": [float(m) for m in margin],
@@ -294,7 +318,8 @@ def claim4_verdict(speeds, proposed, natural1, natural2) -> Verdict:
 def reading_verdicts(r: ReadingStudy) -> dict:
     """Verdicts of the four claims for one reading; claim 4 for both SC variants.
 
-    Keys 1, 2, 3, "4" (SC enforced) and "4_relaxed" (SC relaxed for the baselines).
+    Keys 1, 2, 3, "4" (SC enforced) and "4_relaxed" (SC relaxed for the baselines), and
+    "3_map" (claim 3 at the map speed) where the reading has that eta study.
     """
     V6, J6, S6, z6 = sweep_arrays(r.fig6.optima)
     f8 = r.fig8
@@ -304,7 +329,7 @@ def reading_verdicts(r: ReadingStudy) -> dict:
     def j(m, var):
         return [o.msr for o in f8.baselines[(m, var)]]
 
-    return {
+    out = {
         1: claim1_verdict(fig5_numbers(r.fig5)),
         2: claim2_verdict(V6, J6, S6, z6),
         3: claim3_verdict(*eta_arrays(r.fig7.optima, r.fig7.zero_relaxed)),
@@ -313,3 +338,6 @@ def reading_verdicts(r: ReadingStudy) -> dict:
             V8, Jp, j("natural1", "sc_relaxed"), j("natural2", "sc_relaxed")
         ),
     }
+    if r.fig7_map is not None:
+        out["3_map"] = claim3_verdict(*eta_arrays(r.fig7_map.optima, r.fig7_map.zero_relaxed))
+    return out
