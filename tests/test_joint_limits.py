@@ -217,7 +217,7 @@ def test_the_search_finds_the_reach_top_when_the_box_bottom_is_cut():
     from gaitplan.search.optimizer import _last_reaching, default_bounds, optimize
 
     x, reached = _last_reaching(
-        lambda x: np.minimum(x - 0.3, 0.8 - x), np.array([0.0]), np.array([1.0])
+        lambda x, rows: np.minimum(x - 0.3, 0.8 - x), np.array([0.0]), np.array([1.0]), tol=1e-9
     )
     assert reached[0] and x[0] == pytest.approx(0.8, abs=1e-6) and x[0] <= 0.8
     problem = Problem(options=ModelOptions(model="paper"))

@@ -18,9 +18,9 @@ the constraints of ``physical_constraints``), with the same formulas:
    previous sample's trunk offset carried by its rate and acceleration, converged
    to 1e-11 m;
 4. qd and qdd from the sole and COM constraints (H = J^-1[:, :3] and the second
-   derivative from the closed form, A v_t and A a_t), the chain rates, the links' inertial wrenches, the total
-   ground wrench, its split by the share, the multibody ZMP and each joint's
-   torque tau_j = w_j . (moments of the links below j and of the ground wrench
+   derivative from the closed form, A v_t and A a_t), the chain rates, the links'
+   inertial wrenches, the total ground wrench, its split by the share, the multibody
+   ZMP and each joint's torque tau_j = w_j . (moments of the links below j and of the ground wrench
    about p_j), all on fixed scratch arrays (no allocation per sample);
 5. the drive model per joint (current, voltage, power), the bus's supply power
    and its trapezoidal integral, the RMS currents; then every constraint's worst

@@ -733,9 +733,11 @@ def _drive_energy(
         return integrate(np.swapaxes(x, -1, -2), t[:, None, :])
 
     d = step.drive
+    # Without a motion (legs that cannot reach) there is no body: every part is NaN.
+    qdd = step.body.qdd if step.body is not None else np.full_like(step.tau, np.nan)
     parts = {
         name: integral(p)
-        for name, p in drives.drive_power_parts(step.tau, step.qd, step.body.qdd, drive, d).items()
+        for name, p in drives.drive_power_parts(step.tau, step.qd, qdd, drive, d).items()
     }
     energy = JointEnergy(heat=parts["heat"], mechanical=parts["mechanical"],
                          viscous=parts["viscous"], total=integral(d.power))  # fmt: skip
