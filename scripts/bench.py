@@ -402,7 +402,13 @@ def bench_sweep(workers: int = 2) -> dict:
         msr[name] = np.array([r.msr for r in results])
     work_ms = batch * out["sweep_dask_opt_s"] * 1e3
     out["sweep_dask_overhead_pct"] = 100 * out["sweep_dask_task_overhead_ms"] / work_ms
-    out["sweep_executors_max_abs_msr_diff"] = float(np.max(np.abs(msr["dask"] - msr["processes"])))
+    # Infeasible rows have no MSR (NaN): the executors must agree on which rows those are,
+    # then on the MSR of the others (a JSON NaN would be no number at all).
+    finite = np.isfinite(msr["processes"])
+    if not np.array_equal(finite, np.isfinite(msr["dask"])):
+        raise SystemExit("bench: the process pool and Dask disagree on which rows are feasible")
+    diff = np.abs(msr["dask"][finite] - msr["processes"][finite])
+    out["sweep_executors_max_abs_msr_diff"] = float(diff.max()) if diff.size else 0.0
     return out
 
 
@@ -443,7 +449,7 @@ def main(argv=None) -> int:
     if not args.no_sweep:
         out.update(bench_sweep())
     if args.json:
-        print(json.dumps(out, indent=2))
+        print(json.dumps(out, indent=2, allow_nan=False))
     else:
         print(f"time grid: {out['samples_per_step']} samples per step")
         print(

@@ -32,14 +32,14 @@ trunk to the sole (links hanging below a leg joint are merged into it).
    inertial wrenches, f_b = m_b (a_b + g e_z) at their COMs and
    n_b = I_b alpha_b + omega_b x I_b omega_b (the upper body does not rotate,
    so its n is zero). In SSP the support (left) sole takes all of it; in DSP
-   force and moment about the COM are shared w and 1 - w (MODEL.md section 6).
+   force and moment about the COM are shared w and 1 - w (docs/model.md section 5).
    The multibody ZMP is the centre of pressure of the total wrench on z = 0:
    p = -M_y / f_z, q = M_x / f_z about the world origin.
 4. Joint torques: tau_j = w_j . (sum over the links below j of their moments
    about p_j minus the ground wrench's moment about p_j), which is
    rnea(q, v, a)[joints] - sum_i J_i^T f_i.
 
-With massless legs this is MODEL.md section 7 exactly: A = I, the COM is the
+With massless legs this is docs/model.md section 6 exactly: A = I, the COM is the
 trunk COM, the ground wrench is m (cdd + g e_z) through the COM.
 
 Two paths compute the same maths: :func:`whole_body_dynamics` vectorised
@@ -67,7 +67,7 @@ from gaitplan.robot.kinematics import ClosedFormLeg, closed_form_leg, leg_motion
 #: Tolerance of the whole-body COM placement [m].
 COM_TOLERANCE = 1e-9
 _COM_MAX_ITER = 30
-_LEGS = ("left", "right")  # the left foot supports in the step of MODEL.md section 1
+_LEGS = ("left", "right")  # the left foot supports in the step of docs/model.md section 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -806,7 +806,7 @@ def _assemble(robot, bm, shape, p_t, v_t, a_t, qs, qd, qdd, tau, wrench, zmp, F,
     )
 
 
-# -- massless legs: the lumped model of MODEL.md section 7, with joint accelerations -------
+# -- massless legs: the lumped model of docs/model.md section 6, with joint accelerations ---
 
 
 def _lumped_exact(robot: Robot, bm: BodyModel) -> bool:
@@ -835,7 +835,7 @@ def lumped_dynamics(
     """:func:`whole_body_dynamics` for massless legs with a closed-form IK (same arguments;
     ``bm`` the robot's :class:`BodyModel`, default :func:`body_model`).
 
-    The trunk COM is the planned COM; q, qd and tau are MODEL.md section 7's
+    The trunk COM is the planned COM; q, qd and tau are docs/model.md section 6's
     (:func:`gaitplan.robot.kinematics.leg_motion`, leg force w F and (1 - w) F with
     F = m (cdd + g e_z) through the COM), qdd the second derivative of the closed
     form (:func:`closed_form_qdd`), the ground wrench F with no moment about the
