@@ -135,3 +135,18 @@ def test_the_viewer_legend_names_every_colour_the_scene_uses(tmp_path):
     for what, colour in LEGEND:
         assert f"background:#{colour:06x}" in html and what in html
     assert all(word in legend_text() for word in ("red", "blue", "grey", "green", "AZR"))
+
+
+def test_every_cut_of_a_map_has_a_colour_of_its_own():
+    """A map rebuilt from data (no constraint objects) with the physical model's limits
+    among its cuts: the legend gives each cut a distinct colour (voltage once shared the
+    geometry's grey, current the ZMP's orange)."""
+    from types import SimpleNamespace
+
+    from gaitplan.scoring.constraints import CONSTRAINT_NAMES, LIMIT_CONSTRAINTS
+    from gaitplan.viz.plots import cut_styles
+
+    names = [*CONSTRAINT_NAMES, *LIMIT_CONSTRAINTS, "a_constraint_of_the_user"]
+    grid = SimpleNamespace(ok=dict.fromkeys(names), constraints=())
+    colours = [colour for _, colour in cut_styles(grid)]
+    assert len(set(colours)) == len(names)

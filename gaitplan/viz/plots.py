@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, Constraint
+from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, LIMIT_CONSTRAINTS, Constraint
 from gaitplan.search.optimizer import FeasibilityMap, Optimum
 
 #: Colours of the constraints that set none, by their position in the map.
-_PALETTE = ("#c9c9c9", "#f4a582", "#92c5de", "#b2abd2", "#a6dba0", "#fdb863", "#d9d9d9", "#e7d4e8")
+_PALETTE = ("#b2abd2", "#a6dba0", "#fdb863", "#e7d4e8", "#fb9a99", "#ffff99", "#80cdc1", "#bf812d")
 
 
 def cut_styles(grid: FeasibilityMap) -> list[tuple[str, str]]:
@@ -27,12 +27,20 @@ def cut_styles(grid: FeasibilityMap) -> list[tuple[str, str]]:
     takes the symbols and colours of the default constraints of the same names.
     """
     known: dict[str, Constraint] = {c.name: c for c in DEFAULT_CONSTRAINTS}
+    known.update({name: cls() for name, cls in LIMIT_CONSTRAINTS.items()})
     known.update({c.name: c for c in grid.constraints})
-    styles = []
-    for i, name in enumerate(grid.ok):
-        c = known.get(name)
+    found = [known.get(name) for name in grid.ok]
+    # Palette colours go to the constraints without their own, skipping those taken, so
+    # that no two cuts of one map share a colour.
+    taken = {c.colour for c in found if c is not None and c.colour}
+    free = [p for p in _PALETTE if p not in taken] or list(_PALETTE)
+    styles, j = [], 0
+    for name, c in zip(grid.ok, found, strict=True):
         label = f"cut by {c.label}" if c is not None else f"cut by {name}"
-        colour = c.colour if c is not None and c.colour else _PALETTE[i % len(_PALETTE)]
+        if c is not None and c.colour:
+            colour = c.colour
+        else:
+            colour, j = free[j % len(free)], j + 1
         styles.append((label, colour))
     return styles
 
