@@ -216,10 +216,9 @@ def _one_signature(x: np.ndarray) -> np.ndarray:
     return np.require(x, requirements=("C", "W"))
 
 
-def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
-    """The kernel's output (K, N_OUT), or None where the numpy path must run instead (it
-    validates the candidates and raises the errors for bad ones)."""
-    kernel = _kernel()
+def _candidates(speed, S, z) -> tuple[np.ndarray, np.ndarray] | None:
+    """(S, z) as 1-D float arrays of one signature for either kernel, or None where the
+    call is not a scalar speed with S and z of one shape (the numpy path then runs)."""
     S = np.asarray(S, dtype=float)
     z = np.asarray(z, dtype=float)
     if S.ndim == 0:
@@ -228,9 +227,17 @@ def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
         z = z.reshape(1)
     if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
         return None
-    # Contiguous, so that the kernel has one compiled signature (a strided slice, as the
-    # optimizer passes, would compile and cache a second one).
-    S, z = _one_signature(S), _one_signature(z)
+    return _one_signature(S), _one_signature(z)
+
+
+def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
+    """The kernel's output (K, N_OUT), or None where the numpy path must run instead (it
+    validates the candidates and raises the errors for bad ones)."""
+    kernel = _kernel()
+    cands = _candidates(speed, S, z)
+    if cands is None:
+        return None
+    S, z = cands
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only)
     _call(kernel, "compile_s", "paper", args, out)
@@ -576,15 +583,10 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
 def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     """The physical kernel's output (K, N_OUT), or None where the numpy path must run."""
     kernel = _physical_kernel()
-    S = np.asarray(S, dtype=float)
-    z = np.asarray(z, dtype=float)
-    if S.ndim == 0:
-        S = S.reshape(1)
-    if z.ndim == 0:
-        z = z.reshape(1)
-    if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
+    cands = _candidates(speed, S, z)
+    if cands is None:
         return None
-    S, z = _one_signature(S), _one_signature(z)
+    S, z = cands
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, *inputs.arrays, inputs.regeneration, inputs.n_samples, gc_only)
     _call(kernel, "physical_compile_s", "physical", args, out)
