@@ -1,8 +1,7 @@
 """``python -m gaitplan``: the command line of :mod:`gaitplan.cli`."""
 
-import sys
-
 from gaitplan.cli import main
+from gaitplan.cli.common import exit_program
 
 if __name__ == "__main__":  # also imported by spawned worker processes
-    sys.exit(main())
+    exit_program(main())

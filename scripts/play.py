@@ -10,9 +10,8 @@ Same options as ``gaitplan play``; for example::
 
 from __future__ import annotations
 
-import sys
-
+from gaitplan.cli.common import exit_program
 from gaitplan.cli.play import play_main
 
 if __name__ == "__main__":
-    sys.exit(play_main())
+    exit_program(play_main())

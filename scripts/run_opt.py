@@ -7,9 +7,8 @@ and writes to results/ the table (CSV, JSON), the optimal step of each speed
 (.npz) and the plots of Figs. 5 and 6. ``--help`` lists the options.
 """
 
-import sys
-
 from gaitplan.cli import run_main
+from gaitplan.cli.common import exit_program
 
 if __name__ == "__main__":
-    sys.exit(run_main())
+    exit_program(run_main())

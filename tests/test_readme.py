@@ -21,6 +21,8 @@ from pathlib import Path
 
 import pytest
 
+import gaitplan.cli.common
+
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 BLOCKS = re.findall(r"^```(\w*)\n(.*?)^```", README, flags=re.S | re.M)
@@ -61,7 +63,12 @@ def _small(argv: list[str]) -> list[str]:
 
 
 def _exit_code(argv: list[str], monkeypatch) -> int:
-    """Run ``gaitplan ...`` or ``python scripts/X.py ...`` in this process; its exit code."""
+    """Run ``gaitplan ...`` or ``python scripts/X.py ...`` in this process; its exit code.
+
+    The entry points end their process with ``exit_program`` (os._exit, past the
+    interpreter's teardown); here it must return to the test instead, as ``sys.exit``.
+    """
+    monkeypatch.setattr(gaitplan.cli.common, "exit_program", sys.exit)
     if argv[0] == "gaitplan":
         monkeypatch.setattr(sys, "argv", argv)
         run = functools.partial(runpy.run_module, "gaitplan", run_name="__main__")

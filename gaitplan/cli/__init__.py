@@ -11,9 +11,10 @@ stderr, ``gaitplan <command>: error: ...``, and exit status 2.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import NoReturn
 
 from gaitplan.cli import evaluate, export, optimize, play, robots, run, sweep, urdf
-from gaitplan.cli.common import Parser, dispatch
+from gaitplan.cli.common import Parser, dispatch, exit_program
 from gaitplan.cli.run import run_main
 
 #: Every subcommand's module, in the order ``--help`` lists them.
@@ -37,4 +38,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     return dispatch(get_argument_parser(), argv)
 
 
-__all__ = ["get_argument_parser", "main", "run_main"]
+def console() -> NoReturn:
+    """The ``gaitplan`` console script: :func:`main`, then the process ends with its status
+    (:func:`~gaitplan.cli.common.exit_program`)."""
+    exit_program(main())
+
+
+__all__ = ["console", "get_argument_parser", "main", "run_main"]

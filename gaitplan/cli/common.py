@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from gaitplan.cli.types import (
     fraction,
@@ -383,6 +384,34 @@ def dispatch(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int
 
 #: Exit status when stdout's reader went away (128 + SIGPIPE, as the shell reports it).
 EXIT_BROKEN_PIPE = 141
+
+
+def exit_program(status: int) -> NoReturn:
+    """End a command-line program with ``status``, without the interpreter's teardown.
+
+    For the ``if __name__ == "__main__"`` blocks and the console script only, once the
+    command has returned (its pools shut down, its files closed): the streams are
+    flushed and the ``atexit`` handlers run as at a normal exit, then the process ends
+    with :func:`os._exit`. Python's own teardown would free the run's millions of
+    objects one by one (about half a second after a main job, in ``free``), memory the
+    system takes back at once. Where a thread other than the main one is still running
+    (non-daemon), the normal exit runs instead, which waits for it.
+    """
+    import atexit
+    import os
+    import threading
+
+    live = [t for t in threading.enumerate() if t is not threading.main_thread()]
+    if any(t.is_alive() and not t.daemon for t in live):
+        sys.exit(status)
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+        status = status or EXIT_BROKEN_PIPE
+    sys.stderr.flush()
+    atexit._run_exitfuncs()
+    os._exit(status)
 
 
 def _silence_stdout() -> None:

@@ -118,7 +118,9 @@ def sweep_figure(optima: Sequence[Optimum], title: str = ""):
         axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("mean forward speed V [m/s]")
     fig.suptitle(title or "Optimal gait against speed (cf. paper Fig. 6)")
-    fig.tight_layout()
+    # Fixed margins: a layout engine (tight_layout) draws the figure once more to measure
+    # its texts, which costs about as much as the save; the labels here are all short.
+    fig.subplots_adjust(left=0.14, right=0.97, bottom=0.07, top=0.94, hspace=0.12)
     return fig
 
 
@@ -223,5 +225,7 @@ def feasibility_figure(
             ax2.set_ylabel("MSR J [-]")
             ax2.grid(alpha=0.3)
     fig.suptitle(title or "Feasible region and MSR (cf. paper Fig. 5)")
-    fig.tight_layout()
+    # Fixed margins, as in sweep_figure (the colourbar takes its room from the map's axes).
+    fig.subplots_adjust(left=0.1 if ncols == 1 else 0.06, right=0.98, bottom=0.11, top=0.88,
+                        wspace=0.3)  # fmt: skip
     return fig
