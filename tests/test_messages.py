@@ -101,17 +101,20 @@ def test_save_must_be_an_npz_and_every_file_written_is_reported(capsys, tmp_path
 
 
 def test_a_non_finite_msr_is_infeasible_with_the_reason(capsys):
-    """S = 1e-300 m: T underflows, the energy is NaN; the gait must not be called feasible."""
-    code, out, _ = _run(capsys, ["evaluate", *GAIT[:2], "--step-length", "1e-300",
+    """S = 1e-300 m cannot describe a gait (T = S / V below MIN_PERIOD): refused, naming it.
+    S = 0.9 m the legs cannot reach: no motion, no energy; null MSR, infeasible, and why."""
+    code, out, err = _run(capsys, ["evaluate", *GAIT[:2], "--step-length", "1e-300",
+                                   "--com-height", "0.65", "--json"])  # fmt: skip
+    assert code == 2 and out == "" and "step_length = 1e-300" in err
+    code, out, _ = _run(capsys, ["evaluate", *GAIT[:2], "--step-length", "0.9",
                                  "--com-height", "0.65", "--json"])  # fmt: skip
     assert code == 0
     obj = json.loads(out)
     assert obj["msr"] is None and obj["feasible"] is False
     assert "msr not finite" in obj["infeasible_because"]
-    with np.errstate(all="ignore"):
-        # beside it a gait the paper robot walks under the physical model's limits
-        scores = Problem().score(0.4, [1e-300, 0.11], [0.65, 0.838])
-    assert not scores.feasible[0] and scores.feasible[1]
+    # beside it a gait the paper robot walks under the physical model's limits
+    scores = Problem().score(0.4, [0.9, 0.11], [0.65, 0.838])
+    assert not np.isfinite(scores.msr[0]) and not scores.feasible[0] and scores.feasible[1]
     assert np.isfinite(scores.msr[1])
 
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+import numpy as np
+
 from gaitplan.exceptions import ParameterError
 
 GRAVITY = 9.81  # [m/s^2], docs/model.md, "Frames and one step"
@@ -18,6 +20,32 @@ GRAVITY = 9.81  # [m/s^2], docs/model.md, "Frames and one step"
 DEFAULT_STEP_WIDTH = 0.12  # W [m], the paper's
 DEFAULT_CLEARANCE = 0.03  # C [m]
 DEFAULT_DSP_RATIO = 0.2  # T_ds / T [-]
+#: Shortest step period T = S / V [s] a gait may have (docs/model.md, "Non-finite results
+#: and option limits"). The swing foot's and the joints' accelerations grow as T^-2 and the
+#: drives' Joule heat as T^-4, so some 1e-77 s overflows float64 for the paper's robot; this
+#: bound leaves that many decades for other robots' masses and gears. No walk is near it.
+MIN_PERIOD = 1e-60
+
+
+def check_period(speed, step_length) -> None:
+    """Refuse a step period T = S / V below :data:`MIN_PERIOD` (the gait's numbers overflow).
+
+    ``speed`` V [m/s] and ``step_length`` S [m] are positive finite numbers or arrays of one
+    shape. The error names the factor further from a walk's scale (|log10| of S [m] or
+    V [m/s]): S = 1e-300 m at 0.4 m/s names the step length, V = 1e300 m/s the speed.
+
+    Raises:
+        ParameterError: naming ``step_length`` or ``speed``.
+    """
+    v_all, s_all = np.broadcast_arrays(np.asarray(speed, float), np.asarray(step_length, float))
+    short = np.flatnonzero(~(s_all >= MIN_PERIOD * v_all))
+    if short.size == 0:
+        return
+    v, s = float(v_all.flat[short[0]]), float(s_all.flat[short[0]])
+    why = f"(a step period S / V below {MIN_PERIOD:g} s overflows the model's numbers)"
+    if abs(math.log10(s)) >= abs(math.log10(v)):
+        raise ParameterError("step_length", s, f">= {v * MIN_PERIOD:.3g} m at V = {v:g} m/s {why}")
+    raise ParameterError("speed", v, f"<= {s / MIN_PERIOD:.3g} m/s for S = {s:g} m {why}")
 
 
 def _finite(obj: object, name: str) -> float:
@@ -78,6 +106,7 @@ class GaitParams:
     def __post_init__(self) -> None:
         for name in ("speed", "step_length", "com_height", "gravity"):
             _positive(self, name)
+        check_period(self.speed, self.step_length)
         _non_negative(self, "step_width")
         _non_negative(self, "clearance")
         _in_open_interval(self, "dsp_ratio", 0.0, 1.0)

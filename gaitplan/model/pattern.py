@@ -32,6 +32,7 @@ from gaitplan.model.params import (
     GRAVITY,
     FootParams,
     GaitParams,
+    check_period,
 )
 
 #: Phase codes used in :attr:`StepSamples.phase`.
@@ -63,6 +64,7 @@ class GaitBatch:
             if bad.any():
                 raise ParameterError(name, float(arr[bad][0]), "> 0 and finite")
             object.__setattr__(self, name, arr)
+        check_period(self.speed, self.step_length)
         # Reuse GaitParams' checks of the shared scalars.
         GaitParams(
             1.0,

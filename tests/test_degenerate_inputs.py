@@ -1,0 +1,133 @@
+"""Degenerate gait numbers: a clean refusal or a clean infeasible answer, never a warning.
+
+Every command runs in-process with warnings turned into errors (a numpy overflow or
+invalid-value RuntimeWarning fails the test), and every output is checked for NaN and inf.
+docs/model.md, "Non-finite results and option limits".
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from gaitplan.cli import main, run_main
+from gaitplan.model.params import MIN_PERIOD, GaitParams
+from gaitplan.model.pattern import GaitBatch
+
+pytestmark = pytest.mark.filterwarnings("error")
+
+
+def _no_nan(text: str):
+    """JSON that may hold no NaN or Infinity (json.loads accepts them by default)."""
+
+    def refuse(constant: str):
+        raise AssertionError(f"non-finite {constant} in the JSON output")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def _refused(capsys, code: int, name: str) -> str:
+    """Exit 2 with one line on stderr naming ``name``; nothing on stdout."""
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert code == 2, err
+    assert len(lines) == 1 and name in lines[0] and "Traceback" not in err, err
+    assert out == ""
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("gait", "named"),
+    [
+        (("0.4", "1e-300", "0.8"), "step_length"),
+        (("1e300", "0.3", "0.8"), "speed"),
+        (("1e-300", "0.3", "0.8"), "speed"),
+        (("0.4", "1e300", "0.8"), "speed"),
+        (("0.4", "0.3", "1e-300"), "com_height"),
+    ],
+)
+@pytest.mark.parametrize("model", ["physical", "paper"])
+def test_evaluate_refuses_a_gait_it_cannot_represent(capsys, tmp_path, gait, named, model):
+    """evaluate (text, --json, --save, --csv) refuses in one line naming the value; no file."""
+    v, s, z = gait
+    base = ["evaluate", "--speed", v, "--step-length", s, "--com-height", z, "--model", model]
+    for extra in ([], ["--json"], ["--save", str(tmp_path / "x.npz"), "--csv",
+                                   str(tmp_path / "x.csv")]):  # fmt: skip
+        _refused(capsys, main([*base, *extra]), named)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_refusal_names_the_bound_and_the_bound_is_the_period():
+    """A period just below MIN_PERIOD is refused, just above it is accepted, for any speed."""
+    for v in (1e-3, 0.4, 1e40):
+        s = v * MIN_PERIOD
+        GaitParams(v, s * (1 + 1e-12), 0.8)
+        GaitBatch(np.array([v, v]), np.array([1.0, s * (1 + 1e-12)]), np.array([0.8, 0.8]))
+        with pytest.raises(ValueError, match=r"step period S / V below"):
+            GaitParams(v, s * (1 - 1e-12), 0.8)
+        with pytest.raises(ValueError, match=r"step period S / V below"):
+            GaitBatch(np.array([v, v]), np.array([1.0, s * (1 - 1e-12)]), np.array([0.8, 0.8]))
+
+
+def _finite_outputs(tmp_path, stdout: str) -> dict:
+    obj = _no_nan(stdout)
+    with np.load(tmp_path / "x.npz") as z:
+        for key in z.files:
+            if z[key].dtype.kind == "f":
+                assert np.isfinite(z[key]).all(), key
+    with open(tmp_path / "x.csv") as f:
+        rows = [r for r in csv.reader(line for line in f if not line.startswith("#"))]
+    values = np.array(rows[1:], dtype=float)
+    assert values.size and np.isfinite(values).all()
+    return obj
+
+
+@pytest.mark.parametrize("model", ["physical", "paper"])
+def test_the_shortest_accepted_period_gives_finite_outputs(capsys, tmp_path, model):
+    """At T just above MIN_PERIOD every output is finite and the answer is consistent.
+
+    Under the physical model the joints' speeds grow as 1/T, so the gait is infeasible
+    with its reasons; the paper's massless-leg model has a finite MSR there (its energy per
+    step and S both scale with S).
+    """
+    v = 0.4
+    s = repr(v * MIN_PERIOD * 1.0001)
+    code = main(["evaluate", "--speed", str(v), "--step-length", s, "--com-height", "0.8",
+                 "--model", model, "--json", "--save", str(tmp_path / "x.npz"),
+                 "--csv", str(tmp_path / "x.csv")])  # fmt: skip
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    obj = _finite_outputs(tmp_path, out)
+    assert obj["msr"] is not None and np.isfinite(obj["msr"])
+    if model == "physical":
+        assert obj["feasible"] is False
+        assert "joint_velocity" in obj["infeasible_because"]
+    else:
+        # The paper model's MSR tends to a limit as S -> 0 at fixed V: the same at 1e-6 m.
+        main(["evaluate", "--speed", str(v), "--step-length", "1e-6", "--com-height", "0.8",
+              "--model", "paper", "--json"])  # fmt: skip
+        near, _ = capsys.readouterr()
+        assert obj["msr"] == pytest.approx(_no_nan(near)["msr"], rel=1e-5)
+
+
+@pytest.mark.parametrize("speed", ["1e300", "1e-300"])
+def test_optimize_refuses_a_speed_it_cannot_represent(capsys, tmp_path, speed):
+    """optimize: one line naming the speed, exit 2, no file."""
+    code = main(["optimize", "--speed", speed, "--model", "paper", "--json",
+                 "--save", str(tmp_path / "x.npz")])  # fmt: skip
+    _refused(capsys, code, "speed")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("speeds", ["1e300", "0.4,1e-300"])
+def test_the_main_job_refuses_a_speed_it_cannot_represent(capsys, tmp_path, speeds):
+    """run_opt.py --speeds: one line naming the speed, exit 2, no --out folder."""
+    out = tmp_path / "r"
+    code = run_main(["--speeds", speeds, "--out", str(out), "--quiet", "--no-plots",
+                     "--workers", "1"])  # fmt: skip
+    _refused(capsys, code, "speed")
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
