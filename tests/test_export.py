@@ -233,3 +233,52 @@ def test_export_refuses_bad_input_in_one_line(tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.startswith("gaitplan export: error: ") and len(err.splitlines()) == 1
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        (["--model", "paper"], "--model"),
+        (["--eta", "0.3"], "--eta"),
+        (["--eta", "0.6"], "--eta"),  # given at its default value: still given
+        (["--speed", "1.0"], "--speed"),
+        (["--no-regeneration", "--samples", "32"], "--no-regeneration, --samples"),
+        (["--sole-length", "0.2"], "--sole-length"),  # the sole of no --robot
+        (["--mod", "paper"], "--model"),  # argparse's abbreviation of an option
+    ],
+)
+def test_export_refuses_gait_and_model_options_beside_a_result_file(
+    tmp_path, capsys, options, named
+):
+    """A saved result fixes its gait and model: an option that would change them is refused
+    in one line naming it (not silently ignored), exit 2, nothing written."""
+    npz = tmp_path / "step.npz"
+    assert main(["evaluate", *GAIT, "--save", str(npz)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "walk"
+    assert main(["export", str(npz), *options, "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"gaitplan export: error: {named}: "), lines
+    assert captured.out == "" and not out.exists()
+
+
+def test_export_and_play_take_their_own_options_beside_a_result_file(tmp_path, capsys):
+    """The options that do not change the gait pass beside a result file: --robot (the
+    result's own), --steps, --rate, --out; play's --model and --html."""
+    from gaitplan.cli.play import play_main
+
+    npz = tmp_path / "step.npz"
+    assert main(["evaluate", *GAIT, "--save", str(npz)]) == 0
+    out = tmp_path / "walk"
+    argv = ["export", str(npz), "--robot", "paper", "--steps", "2", "--rate", "200",
+            "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0, capsys.readouterr().err
+    assert (out / "walk.npz").exists() and (out / "walk.csv").exists()
+    html = tmp_path / "w.html"
+    assert play_main([str(npz), "--model", "paper", "--steps", "2", "--html", str(html)]) == 0
+    assert html.exists()
+    capsys.readouterr()
+    assert play_main([str(npz), "--method", "fixed", "--html", str(tmp_path / "x.html")]) == 2
+    assert capsys.readouterr().err.startswith("play.py: error: --method: ")
+    assert not (tmp_path / "x.html").exists()

@@ -150,6 +150,71 @@ def add_model_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+class _Default:
+    """An option's default as argparse fills it in: the user did not give the option."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value: object):
+        self.value = value
+
+    def __repr__(self) -> str:
+        return repr(self.value)
+
+
+def track_given(parser: argparse.ArgumentParser) -> None:
+    """Let :func:`given_options` tell the options the user gave from argparse's defaults.
+
+    Every option's default is wrapped; an option given on the command line, even at its
+    default value (``--eta 0.6``), replaces the wrapper by its value. The handler must call
+    :func:`given_options` before it reads ``args``.
+    """
+    options = {}
+    for action in parser._actions:  # argparse has no public list of a parser's actions
+        if action.option_strings and action.default is not argparse.SUPPRESS:
+            action.default = _Default(action.default)
+            options[action.dest] = max(action.option_strings, key=len)
+    parser.set_defaults(_tracked_options=options)
+
+
+def given_options(args: argparse.Namespace) -> tuple[str, ...]:
+    """The options given on the command line of a :func:`track_given` parser (long names, in
+    the parser's order); the wrapped defaults in ``args`` are replaced by their values.
+
+    Calling it again returns the same options.
+    """
+    tracked = vars(args).pop("_tracked_options", None)
+    if tracked is not None:
+        given = []
+        for dest, option in tracked.items():
+            value = getattr(args, dest)
+            if isinstance(value, _Default):
+                setattr(args, dest, value.value)
+            else:
+                given.append(option)
+        args.given_options = tuple(given)
+    return args.given_options
+
+
+def refuse_beside_result(path: str, given: Sequence[str], allowed: Sequence[str]) -> None:
+    """Refuse options a saved result fixes (its gait and model), given beside its file.
+
+    ``allowed`` are the options that do not describe the gait or the model (e.g. the
+    output's); ``--sole-length`` and ``--sole-width`` also pass beside ``--robot``, whose
+    sole they describe (a URDF without foot geometry needs them to load).
+
+    Raises:
+        UsageError: naming every such option, e.g. ``--model, --eta: ...``.
+    """
+    soles = ("--sole-length", "--sole-width") if "--robot" in given else ()
+    fixed = [opt for opt in given if opt not in allowed and opt not in soles]
+    if fixed:
+        raise UsageError(
+            f"{', '.join(fixed)}: a result file ({path}) fixes its gait and model; "
+            "give either the file or these options, not both"
+        )
+
+
 def add_sole_arguments(g) -> None:
     """``--sole-length`` and ``--sole-width``: the sole of a robot whose URDF has no sole."""
     for what, letter in (("length", "2a"), ("width", "2b")):

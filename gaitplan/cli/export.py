@@ -8,8 +8,11 @@ from gaitplan.cli.common import (
     add_model_arguments,
     check_sole,
     description_from_args,
+    given_options,
     problem_from_args,
+    refuse_beside_result,
     report_written,
+    track_given,
 )
 from gaitplan.cli.types import positive_float, positive_int
 from gaitplan.exceptions import ResultFileError, UsageError
@@ -46,6 +49,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     e.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
     p.set_defaults(handler=_run_export)
+    track_given(p)
+
+
+#: Options that may go beside a saved result: the export's own, and ``--robot`` (checked
+#: against the result's robot); every gait and model option is fixed by the file.
+_BESIDE_RESULT = ("--steps", "--rate", "--out", "--robot")
 
 
 def _run_export(args: argparse.Namespace) -> int:
@@ -54,16 +63,12 @@ def _run_export(args: argparse.Namespace) -> int:
     from gaitplan.export import controller_walk
     from gaitplan.scoring.problem import EvalResult
 
+    given = given_options(args)
     out = Path(args.out)
     gait = [("--speed", args.speed), ("--step-length", args.step_length),
             ("--com-height", args.com_height)]  # fmt: skip
     if args.result is not None:
-        given = [opt for opt, value in gait if value is not None]
-        if given:
-            raise UsageError(
-                f"{', '.join(given)}: a result file ({args.result}) holds its own gait; "
-                "give either the file or the gait options, not both"
-            )
+        refuse_beside_result(args.result, given, _BESIDE_RESULT)
     elif any(value is None for _, value in gait):
         missing = [opt for opt, value in gait if value is None]
         raise UsageError(

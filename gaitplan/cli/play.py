@@ -7,7 +7,14 @@ import sys
 import time
 from collections.abc import Sequence
 
-from gaitplan.cli.common import add_sole_arguments, check_sole, description_from_args
+from gaitplan.cli.common import (
+    add_sole_arguments,
+    check_sole,
+    description_from_args,
+    given_options,
+    refuse_beside_result,
+    track_given,
+)
 from gaitplan.cli.types import fraction, positive_float, positive_int
 from gaitplan.exceptions import GaitplanError, UsageError, ViewerError
 from gaitplan.model.params import FootParams, GaitParams
@@ -86,7 +93,14 @@ def configure_play_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentP
         help="stop serving after this long (default: until Ctrl-C)",
     )
     parser.set_defaults(handler=run_play)
+    track_given(parser)
     return parser
+
+
+#: Options that may go beside a saved result: how to show it, and ``--robot`` (the robot
+#: to draw it on); the gait options are fixed by the file.
+_BESIDE_RESULT = ("--robot", "--model", "--steps", "--speed-factor", "--no-loop", "--host",
+                  "--port", "--html", "--serve-for")  # fmt: skip
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -105,20 +119,7 @@ def _walk_from_args(
 ) -> Walk:
     """The walk to play: from the result file, or from the gait options on the robot's own
     stance width and sole (``foot``, default the paper's sole with ``--eta``)."""
-    gait_options = (
-        ("--speed", args.speed),
-        ("--step-length", args.step_length),
-        ("--com-height", args.com_height),
-        ("--eta", args.eta),
-        ("--method", args.method),
-    )
     if args.result is not None:
-        given = [opt for opt, value in gait_options if value is not None]
-        if given:
-            raise UsageError(
-                f"{', '.join(given)}: a result file ({args.result}) holds its own gait; "
-                "give either the file or the gait options, not both"
-            )
         return result_walk(args.result, n_steps=args.steps, robot=visual.robot)
     missing = [
         opt
@@ -173,6 +174,9 @@ def run_play(args: argparse.Namespace, out=None, err=None) -> int:
 
 
 def _play(args: argparse.Namespace, out) -> int:
+    given = given_options(args)
+    if args.result is not None:
+        refuse_beside_result(args.result, given, _BESIDE_RESULT)
     foot = None
     if getattr(args, "robot", None) is None:
         visual = RobotVisual.load()
