@@ -168,8 +168,21 @@ def _load_robot(rec: dict) -> Robot:
     return robot
 
 
+#: The package a saved file's constraint classes must come from. A file that named any
+#: module would have it imported, i.e. its code run (a .py beside the file is on the path).
+_CONSTRAINT_PACKAGE = "gaitplan.scoring.constraints"
+
+
 def _load_constraint(rec: dict) -> Constraint:
+    if not isinstance(rec, dict) or not isinstance(rec.get("fields", {}), dict):
+        raise ParameterError("settings constraints", rec, "a {class, fields} record")
     module, _, name = str(rec.get("class", "")).partition(":")
+    if module != _CONSTRAINT_PACKAGE and not module.startswith(_CONSTRAINT_PACKAGE + "."):
+        raise ParameterError(
+            "settings constraints",
+            rec.get("class"),
+            f"a Constraint class of {_CONSTRAINT_PACKAGE} (a saved file may name no other code)",
+        )
     try:
         cls = importlib.import_module(module)
         for part in name.split("."):
