@@ -172,3 +172,15 @@ def test_save_and_csv_are_written_both_or_neither(capsys, tmp_path):
     assert code == 2 and str(csv) in err and "wrote" not in out
     assert not npz.exists()
     assert [p.name for p in tmp_path.iterdir()] == ["a.csv"]  # no temporary file left
+
+
+def test_ctrl_c_names_the_signal_in_its_one_line(capsys, monkeypatch):
+    """A bare KeyboardInterrupt (Ctrl-C) says SIGINT, not "interrupted ()"; exit 130."""
+    import gaitplan.cli.evaluate as evaluate
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(evaluate, "_run_evaluate", interrupted)
+    code, _, err = _run(capsys, ["evaluate", *GAIT])
+    assert code == 130 and err == "gaitplan evaluate: interrupted (SIGINT)\n"

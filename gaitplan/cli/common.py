@@ -440,7 +440,7 @@ def dispatch(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt as exc:
-        print(f"{prog}: interrupted ({exc or 'SIGINT'})", file=sys.stderr)
+        print(f"{prog}: interrupted ({str(exc) or 'SIGINT'})", file=sys.stderr)
         return exit_status(exc)
     except BrokenPipeError:
         _silence_stdout()

@@ -85,7 +85,7 @@ def _run_sweep(args: argparse.Namespace) -> int:
             )
     except KeyboardInterrupt as exc:
         print(
-            f"gaitplan: interrupted ({exc or 'SIGINT'}); every finished row is in "
+            f"gaitplan: interrupted ({str(exc) or 'SIGINT'}); every finished row is in "
             f"{out / 'sweep.sqlite'}: run the same command again to resume",
             file=sys.stderr,
         )
