@@ -282,3 +282,21 @@ def test_export_and_play_take_their_own_options_beside_a_result_file(tmp_path, c
     assert play_main([str(npz), "--method", "fixed", "--html", str(tmp_path / "x.html")]) == 2
     assert capsys.readouterr().err.startswith("play.py: error: --method: ")
     assert not (tmp_path / "x.html").exists()
+
+
+def test_a_failed_write_leaves_no_folder_it_made(tmp_path, capsys, monkeypatch):
+    """A full disk while writing (simulated): exit 2, one line, and neither the files nor
+    the folders export made for them are left."""
+    from gaitplan.exceptions import ResultFileError
+    from gaitplan.export import ControllerWalk
+
+    def full_disk(self, folder):
+        (folder / "walk.csv.partial").write_text("")  # what a writer leaves, then removes
+        (folder / "walk.csv.partial").unlink()
+        raise ResultFileError(folder / "walk.csv", "cannot write there (No space left on device)")
+
+    monkeypatch.setattr(ControllerWalk, "write", full_disk)
+    out = tmp_path / "a" / "b" / "walk"
+    assert main(["export", *GAIT, "--steps", "1", "--rate", "100", "--out", str(out)]) == 2
+    assert len(capsys.readouterr().err.splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []

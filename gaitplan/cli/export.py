@@ -58,6 +58,7 @@ _BESIDE_RESULT = ("--steps", "--rate", "--out", "--robot")
 
 
 def _run_export(args: argparse.Namespace) -> int:
+    import contextlib
     from pathlib import Path
 
     from gaitplan.export import controller_walk
@@ -101,8 +102,16 @@ def _run_export(args: argparse.Namespace) -> int:
         problem.check_com_height(args.com_height)
         result = problem.evaluate(args.speed, args.step_length, args.com_height)
     walk = controller_walk(result, problem, n_steps=args.steps, rate=args.rate)
+    created = [p for p in (out, *out.parents) if not p.exists()]
     out.mkdir(parents=True, exist_ok=True)
-    report_written(walk.write(out), args)
+    try:
+        written = walk.write(out)
+    except BaseException:  # a full disk: neither file is left, nor the folders made for them
+        for folder in created:
+            with contextlib.suppress(OSError):  # not empty: something else wrote there
+                folder.rmdir()
+        raise
+    report_written(written, args)
     return 0
 
 
