@@ -131,3 +131,18 @@ def test_the_main_job_refuses_a_speed_it_cannot_represent(capsys, tmp_path, spee
     _refused(capsys, code, "speed")
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("model", ["physical", "paper"])
+def test_the_text_of_a_gait_without_motion_prints_no_nan(capsys, model):
+    """S = 0.9 m the legs cannot reach: no motion, no energy. The text says so in words
+    (not judged, not finite), never as nan or inf."""
+    code = main(["evaluate", "--speed", "0.4", "--step-length", "0.9", "--com-height", "0.65",
+                 "--model", model])  # fmt: skip
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    words = {w.strip("(),=%").lower() for w in out.split()}
+    assert not words & {"nan", "+nan", "-nan", "inf", "+inf", "-inf"}, out
+    assert "INFEASIBLE: geometry" in out and "not finite" in out
+    if model == "physical":
+        assert "joint_velocity (QDLIM) not judged: no motion" in out

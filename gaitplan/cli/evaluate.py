@@ -60,6 +60,8 @@ def format_constraint(name: str, c) -> str:
     """One constraint's line: name and symbol, verdict, what the worst value is, with its
     unit and limit (all from the constraint; docs/model.md, "Constraints")."""
     label = f"{name} ({c.symbol})" if c.symbol else name
+    if not np.isfinite(c.worst):  # a motion constraint of a candidate without a motion
+        return f"  {label:15s} not judged: no motion (the legs cannot reach)"
     u = f" {c.unit}" if c.unit and c.unit != "-" else ""
     return (
         f"  {label:15s} {'ok      ' if c.ok else 'VIOLATED'} {c.quantity or 'worst'} "
@@ -73,7 +75,7 @@ def _format_result(r) -> str:
         f"robot {r.robot_name}, method {r.options.method}, eta {r.eta:g}",
         f"V = {r.speed:g} m/s, S = {r.step_length:g} m, z_c = {r.com_height:g} m, "
         f"T = {r.period:.4g} s",
-        f"MSR J = {r.msr:.6g}   E = {r.energy_J:.6g} J per step   {verdict}",
+        f"MSR J = {_number(r.msr)}   E = {_number(r.energy_J, ' J')} per step   {verdict}",
     ]
     lines += [format_constraint(name, c) for name, c in r.constraints.items()]
     if r.options.model == "physical":
@@ -82,6 +84,11 @@ def _format_result(r) -> str:
             lines.append(f"multibody ZMP within {r.zmp_deviation * 1000:.3g} mm of the planned ZMP")
     lines += _joint_table(r)
     return "\n".join(lines)
+
+
+def _number(x: float, unit: str = "") -> str:
+    """``x`` to 6 digits with its unit, or "not finite" (NaN or inf: no energy computed)."""
+    return f"{x:.6g}{unit}" if np.isfinite(x) else "not finite"
 
 
 #: Per-joint columns of the text output: report key, heading, unit.
