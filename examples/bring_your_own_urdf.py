@@ -8,14 +8,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
+from gaitplan.exceptions import GaitplanError
 from gaitplan.robot.descriptions import RobotDescription
 from gaitplan.search.optimizer import optimize
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("urdf", nargs="?", default="robots/paper_biped.urdf")
+    # the repository's copy of the paper's robot, wherever the example is run from
+    default = Path(__file__).resolve().parents[1] / "robots" / "paper_biped.urdf"
+    p.add_argument("urdf", nargs="?", default=str(default))
     p.add_argument("--sole-frames", nargs=2, metavar=("LEFT", "RIGHT"))
     args = p.parse_args(argv)
     sole_frames = (
@@ -34,4 +38,8 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except GaitplanError as exc:  # a missing or unusable URDF: one line, exit 2
+        print(f"bring_your_own_urdf.py: error: {exc}", file=sys.stderr)
+        sys.exit(2)
