@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from gaitplan.cli import main, run_main
-from gaitplan.model.params import MIN_PERIOD, GaitParams
+from gaitplan.model.methods import METHODS, make_pattern
+from gaitplan.model.params import MIN_PERIOD, FootParams, GaitParams
 from gaitplan.model.pattern import GaitBatch
 
 pytestmark = pytest.mark.filterwarnings("error")
@@ -146,3 +147,22 @@ def test_the_text_of_a_gait_without_motion_prints_no_nan(capsys, model):
     assert "INFEASIBLE: geometry" in out and "not finite" in out
     if model == "physical":
         assert "joint_velocity (QDLIM) not judged: no motion" in out
+
+
+def test_the_samples_a_step_are_capped_before_any_work(capsys, tmp_path):
+    """--samples beyond MAX_SAMPLES_PER_STEP (1e8 exhausted the machine's memory) is one
+    line naming n_samples, exit 2, no file; the cap itself is accepted, and a step of that
+    many samples fits a result file (resultfile.MAX_SAMPLES, the boundaries included)."""
+    from gaitplan.scoring.options import MAX_SAMPLES_PER_STEP, ModelOptions
+    from gaitplan.scoring.resultfile import MAX_SAMPLES
+
+    too_many = str(MAX_SAMPLES_PER_STEP + 1)
+    argv = ["evaluate", "--speed", "0.4", "--step-length", "0.3", "--com-height", "0.65",
+            "--samples", too_many, "--save", str(tmp_path / "x.npz")]  # fmt: skip
+    _refused(capsys, main(argv), "n_samples")
+    assert list(tmp_path.iterdir()) == []
+    ModelOptions(n_samples=MAX_SAMPLES_PER_STEP)
+    gait = GaitBatch.from_params(GaitParams(0.4, 0.3, 0.65))
+    for method in METHODS:
+        samples = make_pattern(method, gait, FootParams()).sample(MAX_SAMPLES_PER_STEP)
+        assert samples.t.shape[-1] <= MAX_SAMPLES, method

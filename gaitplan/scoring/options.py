@@ -14,6 +14,10 @@ KINEMATICS = ("fast", "reference")
 #: Choices of ``ModelOptions.model``: the paper's model (sections 1-11), or the physical
 #: model (docs/model.md, "Physical model": rigid-body dynamics, drive losses, limits).
 MODELS = ("physical", "paper")
+#: Most uniform samples a step may have: a saved result holds at most
+#: ``gaitplan.scoring.resultfile.MAX_SAMPLES`` (200,000), the phase boundaries included,
+#: and an evaluation needs some kB per sample (1e8 samples exhausted 23 GB).
+MAX_SAMPLES_PER_STEP = 100_000
 
 
 @dataclass(frozen=True)
@@ -29,7 +33,8 @@ class ModelOptions:
         coefficients: Energy coefficients "consistent" or "as_printed"
             (docs/model.md, "Energy and MSR").
         regeneration: True: signed energy; False: negative joint power counts as zero.
-        n_samples: Uniform samples per step (phase boundaries are added, twice each).
+        n_samples: Uniform samples per step (phase boundaries are added, twice each), 8 to
+            :data:`MAX_SAMPLES_PER_STEP`.
         kinematics: "fast" (closed form where the leg allows it) or "reference" (Pinocchio).
     """
 
@@ -54,8 +59,10 @@ class ModelOptions:
                 raise ParameterError(name, getattr(self, name), " or ".join(map(repr, allowed)))
         if not isinstance(self.regeneration, bool):
             raise ParameterError("regeneration", self.regeneration, "True or False")
-        if int(self.n_samples) != self.n_samples or self.n_samples < 8:
-            raise ParameterError("n_samples", self.n_samples, "an integer >= 8")
+        if int(self.n_samples) != self.n_samples or not 8 <= self.n_samples <= MAX_SAMPLES_PER_STEP:
+            raise ParameterError(
+                "n_samples", self.n_samples, f"an integer in [8, {MAX_SAMPLES_PER_STEP}]"
+            )
         if self.model == "physical":
             for name in ("force_convention", "coefficients"):
                 if getattr(self, name) == "as_printed":
