@@ -166,3 +166,21 @@ def test_the_samples_a_step_are_capped_before_any_work(capsys, tmp_path):
     for method in METHODS:
         samples = make_pattern(method, gait, FootParams()).sample(MAX_SAMPLES_PER_STEP)
         assert samples.t.shape[-1] <= MAX_SAMPLES, method
+
+
+@pytest.mark.parametrize(
+    ("option", "named"),
+    [
+        (["--step-width", "1e300"], "step_width"),
+        (["--step-width", "5"], "step_width"),  # not the leg margin: the width is at fault
+        (["--clearance", "1e300"], "clearance"),
+        (["--dsp-ratio", "1e-300"], "dsp_ratio"),
+        (["--dsp-ratio", "0.9999999999999999"], "dsp_ratio"),
+    ],
+)
+@pytest.mark.parametrize("command", ["evaluate", "optimize"])
+def test_a_gait_scalar_no_leg_can_follow_is_refused_naming_it(capsys, option, named, command):
+    """A step width wider than the legs reach sideways, a clearance above a leg's length,
+    a phase of a vanishing share of the step: one line naming the option, no warning."""
+    gait = ["--step-length", "0.3", "--com-height", "0.65"] if command == "evaluate" else []
+    _refused(capsys, main([command, "--speed", "0.4", *gait, *option, "--json"]), named)

@@ -25,6 +25,9 @@ DEFAULT_DSP_RATIO = 0.2  # T_ds / T [-]
 #: drives' Joule heat as T^-4, so some 1e-77 s overflows float64 for the paper's robot; this
 #: bound leaves that many decades for other robots' masses and gears. No walk is near it.
 MIN_PERIOD = 1e-60
+#: Least share of the step either phase may have (T_ds / T and T_ss / T): with T >=
+#: MIN_PERIOD both phases last 1e-66 s or more, far from where their numbers overflow.
+MIN_PHASE_SHARE = 1e-6
 
 
 def check_period(speed, step_length) -> None:
@@ -110,6 +113,13 @@ class GaitParams:
         _non_negative(self, "step_width")
         _non_negative(self, "clearance")
         _in_open_interval(self, "dsp_ratio", 0.0, 1.0)
+        if not MIN_PHASE_SHARE <= self.dsp_ratio <= 1.0 - MIN_PHASE_SHARE:
+            raise ParameterError(
+                "dsp_ratio",
+                self.dsp_ratio,
+                f"in [{MIN_PHASE_SHARE:g}, 1 - {MIN_PHASE_SHARE:g}]: each phase at least "
+                f"{MIN_PHASE_SHARE:g} of the step",
+            )
 
     @property
     def period(self) -> float:

@@ -274,11 +274,32 @@ class Problem:
         """Raise ParameterError naming the leg margin when the legs can stand at no z_c.
 
         That happens when the knees' range keeps the legs longer than the margin
-        allows (a knee that can hardly bend, say): docs/model.md section 6.
+        allows (a knee that can hardly bend, say): docs/model.md section 6. A step width
+        that puts a sole beyond its leg's reach sideways, or a clearance the swing foot
+        cannot rise by (at least the leg's length), is named instead.
         """
+        shortest, longest = self.leg_reach()
+        for leg, side in ((self.robot.legs["left"], 1.0), (self.robot.legs["right"], -1.0)):
+            sole = np.array([0.0, side * self.step_width / 2, 0.0])
+            d0 = (sole + leg.ankle) - (-self._trunk_com + leg.hip)
+            sideways = math.hypot(d0[0], d0[1])  # no square: a width of 1e300 m overflows it
+            if not sideways < longest:
+                raise ParameterError(
+                    "step_width",
+                    self.step_width,
+                    f"one the legs of {self.robot.model.name} can stand at: it puts a sole "
+                    f"{sideways:.4g} m sideways of its hip, beyond the leg's reach "
+                    f"{longest:.4g} m",
+                )
+        if not self.clearance < longest:
+            raise ParameterError(
+                "clearance",
+                self.clearance,
+                f"< {longest:.4g} m, the longest reach of the legs of {self.robot.model.name} "
+                "(the swing foot cannot rise by more than a leg)",
+            )
         lo, hi = self.com_height_range()
         if not lo < hi:
-            shortest, longest = self.leg_reach()
             raise ParameterError(
                 "leg_margin",
                 self.limits.leg_margin,
