@@ -221,21 +221,10 @@ def _grid(bnd, n, t, seg):
     nb_ = _N_BOUND
     t0 = bnd[0]
     span = bnd[nb_ - 1] - bnd[0]
-    # Boundary samples in time order (inner boundaries are non-decreasing).
+    # Boundary samples in time order (inner boundaries are non-decreasing): the b-th is
+    # bnd[(b + 1) // 2] in segment b // 2 (each inner boundary twice, ending one segment
+    # and starting the next), computed where needed: this allocates nothing.
     m = 2 * (nb_ - 2) + 2
-    tb = np.empty(m)
-    sb = np.empty(m, dtype=np.int64)
-    tb[0] = bnd[0]
-    sb[0] = 0
-    i = 1
-    for j in range(1, nb_ - 1):
-        tb[i] = bnd[j]
-        sb[i] = j - 1
-        tb[i + 1] = bnd[j]
-        sb[i + 1] = j
-        i += 2
-    tb[m - 1] = bnd[nb_ - 1]
-    sb[m - 1] = nb_ - 2
     # Merge with the interior uniform samples (u = linspace(0, 1, n)[1:-1]).
     iu = 1
     ib = 0
@@ -253,10 +242,11 @@ def _grid(bnd, n, t, seg):
                     su += 1
             have_u = True
         take_u = False
+        tb = bnd[(ib + 1) // 2] if ib < m else 0.0
         if ib >= m:
             take_u = True
         elif iu < n_u:
-            if tu < tb[ib] or (tu == tb[ib] and su <= sb[ib]):
+            if tu < tb or (tu == tb and su <= ib // 2):
                 take_u = True
         if take_u:
             t[o] = tu
@@ -264,8 +254,8 @@ def _grid(bnd, n, t, seg):
             iu += 1
             have_u = False
         else:
-            t[o] = tb[ib]
-            seg[o] = sb[ib]
+            t[o] = tb
+            seg[o] = ib // 2
             ib += 1
         o += 1
 

@@ -40,8 +40,11 @@ paper kernel.
 The helpers allocate nothing and are compiled without numba's reference counting
 (``_nrt=False``): called per sample with many array arguments (and views of them),
 the counting's atomic operations otherwise cost more than the arithmetic (measured:
-about 3x the whole kernel's time). Only :func:`_grid` and :func:`score_batch`, which
-allocate, keep it.
+about 3x the whole kernel's time). So is the loop over the candidates
+(:func:`_score_all`), whose scratch arrays are views of one buffer that
+:func:`score_batch` allocates: the reference counting of the calls it makes per
+sample cost another 15 % of the kernel. Only :func:`score_batch`, which allocates,
+keeps it.
 
 The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`: numba's disk
 cache of this module does not see edits to that one (clear ``__pycache__`` after
@@ -143,6 +146,9 @@ _N_BRACKET = 24
 
 _N_SEG = paper._N_SEG
 _N_BOUND = paper._N_BOUND
+#: Scratch of score_batch of fixed size (floats): its arrays but tab, bnd, ts, tg, fgg,
+#: i_prev and isq, whose sizes depend on the sample counts and the number of joints.
+_WORK_FIXED = 616
 
 
 # The paper kernel's helpers are inline="always" (numba inlines their IR at every call
@@ -163,7 +169,7 @@ def _swing(S, C, t_ss, t, phase, out):
     paper._swing(S, C, t_ss, t, phase, out)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _grid(bnd, n, t, seg):
     paper._grid(bnd, n, t, seg)
 
@@ -986,6 +992,77 @@ def score_batch(
     OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails),
     OUT_OF_RANGE or INVALID (the numpy path handles those). With ``gc_only`` only GC.
     """
+    n = n_samples + 2 * (_N_BOUND - 2)
+    nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
+    nj = jp.shape[1]
+    # The one allocation (numba's reference counting stays out of the loop, _score_all).
+    work = np.zeros(_WORK_FIXED + 9 * _N_SEG + _N_BOUND + n + 7 * nbk + 2 * nj)
+    iwork = np.zeros(n + nbk, dtype=np.int64)
+    _score_all(
+        V,
+        S,
+        zc,
+        scal,
+        legf,
+        pos,
+        rot,
+        rot_eye,
+        axes,
+        ax_k,
+        lcom,
+        lmass,
+        linertia,
+        cols,
+        jp,
+        need,
+        gc_kind,
+        regen,
+        n_samples,
+        gc_only,
+        out,
+        work,
+        iwork,
+    )
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _view(buf, at, shape):
+    """buf[at : at + prod(shape)] as an array of ``shape`` (a view), and the offset after it."""
+    size = 1
+    for d in shape:
+        size *= d
+    return buf[at : at + size].reshape(shape), at + size
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _score_all(
+    V,
+    S,
+    zc,
+    scal,
+    legf,
+    pos,
+    rot,
+    rot_eye,
+    axes,
+    ax_k,
+    lcom,
+    lmass,
+    linertia,
+    cols,
+    jp,
+    need,
+    gc_kind,
+    regen,
+    n_samples,
+    gc_only,
+    out,
+    work,
+    iwork,
+):
+    """The loop of :func:`score_batch` over its candidates, compiled without reference
+    counting (module docstring): its scratch arrays are views of ``work`` and ``iwork``
+    (zeroed; :data:`_WORK_FIXED` plus the sizes that depend on the sample counts)."""
     W = scal[S_W]
     C = scal[S_C]
     dsp = scal[S_DSP]
@@ -1000,59 +1077,65 @@ def score_batch(
     eps = scal[S_EPS]
     nj = jp.shape[1]
     branches = legf[0, L_BACKWARD] > 0.0 or legf[1, L_BACKWARD] > 0.0
-    tab = np.empty((9, _N_SEG))
-    bnd = np.empty(_N_BOUND)
+    at = 0
+    iat = 0
+    tab, at = _view(work, at, (9, _N_SEG))
+    bnd, at = _view(work, at, (_N_BOUND,))
     n = n_samples + 2 * (_N_BOUND - 2)
-    ts = np.empty(n)
-    ss = np.empty(n, dtype=np.int64)
+    ts, at = _view(work, at, (n,))
+    ss, iat = _view(iwork, iat, (n,))
     nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
-    tg = np.empty(nbk)
-    sg = np.empty(nbk, dtype=np.int64)
-    st = np.empty(8)
-    sw = np.empty(6)
-    soles = np.zeros((2, 3))
+    tg, at = _view(work, at, (nbk,))
+    sg, iat = _view(iwork, iat, (nbk,))
+    st, at = _view(work, at, (8,))
+    sw, at = _view(work, at, (6,))
+    soles, at = _view(work, at, (2, 3))
+    offs, at = _view(work, at, (2, 3))
+    fgg, at = _view(work, at, (2, 3, nbk))
+    res, at = _view(work, at, (2, 4))
+    # per-sample scratch
+    c_plan, at = _view(work, at, (3,))
+    pt, at = _view(work, at, (3,))
+    off1, at = _view(work, at, (3,))
+    rate1, at = _view(work, at, (3,))
+    acc1, at = _view(work, at, (3,))
+    trunk, at = _view(work, at, (6,))
+    sc, at = _view(work, at, (2, 3, 6))
+    R, at = _view(work, at, (2, 6, 3, 3))
+    P, at = _view(work, at, (2, 6, 3))
+    Wx, at = _view(work, at, (2, 6, 3))
+    Cx, at = _view(work, at, (2, 6, 3))
+    SF, at = _view(work, at, (2, 3))
+    H, at = _view(work, at, (2, 6, 3))
+    G, at = _view(work, at, (2, 3, 6))
+    A, at = _view(work, at, (3, 3))
+    vs, at = _view(work, at, (2, 3))
+    acs, at = _view(work, at, (2, 3))
+    qd, at = _view(work, at, (2, 6))
+    qdd, at = _view(work, at, (2, 6))
+    omega, at = _view(work, at, (6, 3))
+    alpha, at = _view(work, at, (6, 3))
+    accc, at = _view(work, at, (6, 3))
+    acc_s, at = _view(work, at, (6,))
+    fb, at = _view(work, at, (2, 6, 3))
+    mom, at = _view(work, at, (2, 6, 3))
+    lim_w, at = _view(work, at, (6,))
+    lim_t, at = _view(work, at, (6,))
+    util, at = _view(work, at, (6,))
+    wrench, at = _view(work, at, (2, 6))
+    tau, at = _view(work, at, (2, 6))
+    qang, at = _view(work, at, (2, 6))
+    i_prev, at = _view(work, at, (nj,))
+    isq, at = _view(work, at, (nj,))
+    if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
+        for k in range(S.shape[0]):
+            out[k, STATUS] = INVALID
+        return
     soles[0, 1] = 0.5 * W
     soles[1, 1] = -0.5 * W
-    offs = np.empty((2, 3))
     for leg in range(2):
         for a in range(3):
             offs[leg, a] = legf[leg, L_GC_OFF + a]
-    fgg = np.empty((2, 3, nbk))
-    res = np.empty((2, 4))
-    # per-sample scratch
-    c_plan = np.empty(3)
-    pt = np.empty(3)
-    off1 = np.empty(3)
-    rate1 = np.zeros(3)
-    acc1 = np.zeros(3)
-    trunk = np.empty(6)
-    sc = np.empty((2, 3, 6))
-    R = np.empty((2, 6, 3, 3))
-    P = np.empty((2, 6, 3))
-    Wx = np.empty((2, 6, 3))
-    Cx = np.empty((2, 6, 3))
-    SF = np.empty((2, 3))
-    H = np.empty((2, 6, 3))
-    G = np.empty((2, 3, 6))
-    A = np.empty((3, 3))
-    vs = np.zeros((2, 3))
-    acs = np.zeros((2, 3))
-    qd = np.empty((2, 6))
-    qdd = np.empty((2, 6))
-    omega = np.empty((6, 3))
-    alpha = np.empty((6, 3))
-    accc = np.empty((6, 3))
-    acc_s = np.empty(6)
-    fb = np.empty((2, 6, 3))
-    mom = np.empty((2, 6, 3))
-    lim_w = np.empty(6)
-    lim_t = np.empty(6)
-    util = np.empty(6)
-    wrench = np.empty((2, 6))
-    tau = np.empty((2, 6))
-    qang = np.empty((2, 6))
-    i_prev = np.empty(nj)
-    isq = np.empty(nj)
     for k in range(S.shape[0]):
         s = S[k]
         z = zc[k]
