@@ -147,7 +147,7 @@ _N_BRACKET = 24
 _N_SEG = paper._N_SEG
 _N_BOUND = paper._N_BOUND
 #: Scratch of score_batch of fixed size (floats): its arrays but tab, bnd, ts, tg, fgg,
-#: i_prev and isq, whose sizes depend on the sample counts and the number of joints.
+#: i_prev, isq and jr, whose sizes depend on the sample counts and the number of joints.
 _WORK_FIXED = 616
 
 
@@ -310,7 +310,7 @@ def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk):
+def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
     """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
     axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
     = 0 = theta_2 + theta_6 the links' frames are I, Rx(t2), Rx(t2) Ry(t3),
@@ -360,18 +360,19 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk):
         k = 2 if i == 0 else (0 if i == 1 or i == 5 else 1)  # z, x, y, y, y, x
         for a in range(3):
             w[i, a] = signs[i] * R[i, a, k]
-            c[i, a] = (
-                p[i, a]
-                + R[i, a, 0] * com[leg, i, 0]
-                + R[i, a, 1] * com[leg, i, 1]
-                + R[i, a, 2] * com[leg, i, 2]
-            )
+            if with_com:
+                c[i, a] = (
+                    p[i, a]
+                    + R[i, a, 0] * com[leg, i, 0]
+                    + R[i, a, 1] * com[leg, i, 1]
+                    + R[i, a, 2] * com[leg, i, 2]
+                )
     for a in range(3):
         s_fk[a] = p[5, a] + sole[a]
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_fk):
+def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
     """Chain pose (dynamics._chain_pose) of one leg from sc: link frames R (6, 3, 3), joint
     origins p, axes w, link COMs c (6, 3), sole s_fk (3,) (world axes, trunk origin)."""
     for i in range(6):
@@ -437,24 +438,27 @@ def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_
                 + R[i, a, 1] * axes[leg, i, 1]
                 + R[i, a, 2] * axes[leg, i, 2]
             )
-            c[i, a] = (
-                p[i, a]
-                + R[i, a, 0] * com[leg, i, 0]
-                + R[i, a, 1] * com[leg, i, 1]
-                + R[i, a, 2] * com[leg, i, 2]
-            )
+            if with_com:
+                c[i, a] = (
+                    p[i, a]
+                    + R[i, a, 0] * com[leg, i, 0]
+                    + R[i, a, 1] * com[leg, i, 1]
+                    + R[i, a, 2] * com[leg, i, 2]
+                )
     for a in range(3):
         s_fk[a] = p[5, a] + R[5, a, 0] * sole[0] + R[5, a, 1] * sole[1] + R[5, a, 2] * sole[2]
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
-    """The chain pose of leg ``leg`` from its IK (sc[leg]) into R .. SF[leg]."""
+    """The chain pose of leg ``leg`` from its IK (sc[leg]) into R .. SF[leg] (the links'
+    COMs Cx only for a leg with mass: nothing reads them for a massless one)."""
+    massive = legf[leg, L_MASS] > 0.0
     sole = legf[leg, L_SOLE : L_SOLE + 3]
     signs = legf[leg, L_SIGNS : L_SIGNS + 6]
     if legf[leg, L_CANONICAL] > 0.0:
         _fk_canonical(
-            leg, pos, lcom, sole, sc[leg], signs, R[leg], P[leg], Wx[leg], Cx[leg], SF[leg]
+            leg, pos, lcom, sole, sc[leg], signs, R[leg], P[leg], Wx[leg], Cx[leg], SF[leg], massive
         )
     else:
         _fk(
@@ -473,6 +477,7 @@ def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
             Wx[leg],
             Cx[leg],
             SF[leg],
+            massive,
         )
 
 
@@ -893,11 +898,36 @@ def _dynamics(
     return F0, F1, F2, M0, M1, M2
 
 
+#: Rows of the per-joint reciprocals (``jr``): 1 / (n eta_g) (motoring), eta_g / n
+#: (braking), 1 / K_t, and 1 / limit of the velocity, effort, motor speed, voltage and
+#: peak current limits (0 where a joint has none: its utilisation reads 0, below any
+#: joint's with the limit, of which the fused path requires one).
+R_MOTOR, R_BRAKE, R_KT, R_VEL, R_EFFORT, R_OMEGA, R_U, R_IPEAK = range(8)
+N_JR = 8
+
+
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _drives(cols, jp, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
+def _reciprocals(jp, jr):
+    """jr (N_JR, J) from the per-joint parameters jp (module constants R_*)."""
+    for col in range(jp.shape[1]):
+        gear = jp[J_N, col]
+        eta = jp[J_ETA, col]
+        jr[R_MOTOR, col] = 1.0 / (gear * eta)
+        jr[R_BRAKE, col] = eta / gear
+        jr[R_KT, col] = 1.0 / jp[J_KT, col]
+        for r, j in ((R_VEL, J_VEL), (R_EFFORT, J_EFFORT), (R_OMEGA, J_OMEGA), (R_U, J_U),
+                     (R_IPEAK, J_IPEAK)):  # fmt: skip
+            lim = jp[j, col]
+            jr[r, col] = 1.0 / lim if math.isfinite(lim) else 0.0
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     """The drive model of every joint at one sample (drive.drive_state): the limits'
     utilisations into util (6, JOINT_POSITION .. CURRENT order), the squared currents'
-    integral into isq; returns the bus power and the sum of the positive joint powers."""
+    integral into isq; returns the bus power and the sum of the positive joint powers.
+    jr (N_JR, J): the reciprocals of :func:`_reciprocals` (a multiply per joint and sample
+    instead of a division)."""
     # Drives, bus power and the limits' utilisations.
     u_pos = u_vel = u_eff = u_om = u_u = u_i = -np.inf
     p_bus = 0.0
@@ -908,18 +938,17 @@ def _drives(cols, jp, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
             v = qd[leg, j]
             tq = tau[leg, j]
             gear = jp[J_N, col]
-            eta = jp[J_ETA, col]
             om_m = gear * v
             moving = abs(v) > _QD_TOL
             if tq * v >= 0.0 or not moving:
-                tm = tq / (gear * eta)
+                tm = tq * jr[R_MOTOR, col]
             else:
-                tm = tq * (eta / gear)
+                tm = tq * jr[R_BRAKE, col]
             coul = 0.0
             if moving:
                 coul = jp[J_TC, col] * (1.0 if v > 0.0 else -1.0)
             tm = tm + jp[J_JM, col] * gear * qdd[leg, j] + coul + jp[J_FV, col] * om_m
-            cur = tm / jp[J_KT, col]
+            cur = tm * jr[R_KT, col]
             volt = jp[J_RA, col] * cur + jp[J_KB, col] * om_m
             pw = volt * cur
             p_bus += pw
@@ -935,16 +964,16 @@ def _drives(cols, jp, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
                 if math.isfinite(lo_) or math.isfinite(hi_):
                     qa = qang[leg, j]
                     u_pos = max(u_pos, max(qa - hi_, lo_ - qa))
-            if need[JOINT_VELOCITY] and math.isfinite(jp[J_VEL, col]):
-                u_vel = max(u_vel, abs(v) / jp[J_VEL, col])
-            if need[JOINT_EFFORT] and math.isfinite(jp[J_EFFORT, col]):
-                u_eff = max(u_eff, abs(tq) / jp[J_EFFORT, col])
-            if need[MOTOR_SPEED] and math.isfinite(jp[J_OMEGA, col]):
-                u_om = max(u_om, abs(om_m) / jp[J_OMEGA, col])
-            if need[VOLTAGE] and math.isfinite(jp[J_U, col]):
-                u_u = max(u_u, abs(volt) / jp[J_U, col])
-            if need[CURRENT] and math.isfinite(jp[J_IPEAK, col]):
-                u_i = max(u_i, abs(cur) / jp[J_IPEAK, col])
+            if need[JOINT_VELOCITY]:
+                u_vel = max(u_vel, abs(v) * jr[R_VEL, col])
+            if need[JOINT_EFFORT]:
+                u_eff = max(u_eff, abs(tq) * jr[R_EFFORT, col])
+            if need[MOTOR_SPEED]:
+                u_om = max(u_om, abs(om_m) * jr[R_OMEGA, col])
+            if need[VOLTAGE]:
+                u_u = max(u_u, abs(volt) * jr[R_U, col])
+            if need[CURRENT]:
+                u_i = max(u_i, abs(cur) * jr[R_IPEAK, col])
     util[0] = u_pos
     util[1] = u_vel
     util[2] = u_eff
@@ -996,7 +1025,7 @@ def score_batch(
     nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
     nj = jp.shape[1]
     # The one allocation (numba's reference counting stays out of the loop, _score_all).
-    work = np.zeros(_WORK_FIXED + 9 * _N_SEG + _N_BOUND + n + 7 * nbk + 2 * nj)
+    work = np.zeros(_WORK_FIXED + 9 * _N_SEG + _N_BOUND + n + 7 * nbk + (2 + N_JR) * nj)
     iwork = np.zeros(n + nbk, dtype=np.int64)
     _score_all(
         V,
@@ -1127,10 +1156,12 @@ def _score_all(
     qang, at = _view(work, at, (2, 6))
     i_prev, at = _view(work, at, (nj,))
     isq, at = _view(work, at, (nj,))
+    jr, at = _view(work, at, (N_JR, nj))
     if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
         for k in range(S.shape[0]):
             out[k, STATUS] = INVALID
         return
+    _reciprocals(jp, jr)
     soles[0, 1] = 0.5 * W
     soles[1, 1] = -0.5 * W
     for leg in range(2):
@@ -1378,7 +1409,7 @@ def _score_all(
                             if max(qa - jp[J_UPPER, col], jp[J_LOWER, col] - qa) > scal[S_TOL]:
                                 knee_back = True  # the numpy pipeline may bend it backward
             p_bus, p_clip = _drives(
-                cols, jp, need, qd, qdd, tau, qang, i, t - t_prev, isq, i_prev, util
+                cols, jp, jr, need, qd, qdd, tau, qang, i, t - t_prev, isq, i_prev, util
             )
             for c in range(6):
                 lim_w[c], lim_t[c] = _better(lim_w[c], lim_t[c], util[c], t)
