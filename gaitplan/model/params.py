@@ -22,15 +22,15 @@ DEFAULT_CLEARANCE = 0.03  # C [m]
 DEFAULT_DSP_RATIO = 0.2  # T_ds / T [-]
 #: Shortest step period T = S / V [s] a gait may have (docs/model.md, "Non-finite results
 #: and option limits"). The swing foot's and the joints' accelerations grow as T^-2 and the
-#: drives' Joule heat as T^-4, so some 1e-77 s overflows float64 for the paper's robot; this
-#: bound leaves that many decades for other robots' masses and gears. No walk is near it.
+#: drives' Joule heat as T^-4, so near 1e-78 s they overflow float64 for the paper's
+#: robot; this bound leaves 18 decades for other robots' masses and gears. No walk is near.
 MIN_PERIOD = 1e-60
 #: Least share of the step either phase may have (T_ds / T and T_ss / T): with T >=
 #: MIN_PERIOD both phases last 1e-66 s or more, far from where their numbers overflow.
 MIN_PHASE_SHARE = 1e-6
 
 
-def check_period(speed, step_length) -> None:
+def check_period(speed: float | np.ndarray, step_length: float | np.ndarray) -> None:
     """Refuse a step period T = S / V below :data:`MIN_PERIOD` (the gait's numbers overflow).
 
     ``speed`` V [m/s] and ``step_length`` S [m] are positive finite numbers or arrays of one
