@@ -300,3 +300,22 @@ def test_a_failed_write_leaves_no_folder_it_made(tmp_path, capsys, monkeypatch):
     assert main(["export", *GAIT, "--steps", "1", "--rate", "100", "--out", str(out)]) == 2
     assert len(capsys.readouterr().err.splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_infeasible_gait_is_exported_with_a_note_saying_why(tmp_path, capsys):
+    """The export does what is asked, and says on stderr which limits the gait breaks (the
+    reasons evaluate gives); a feasible gait gets no note. The paper's robot at GAIT is
+    infeasible under the physical model (its drives' limits) and feasible under the paper's."""
+    seen = set()
+    for model in MODELS:
+        main(["evaluate", *GAIT, "--model", model, "--json"])
+        verdict = json.loads(capsys.readouterr().out)
+        seen.add(verdict["feasible"])
+        out = tmp_path / model
+        assert main(["export", *GAIT, "--model", model, "--steps", "1", "--rate", "100",
+                     "--out", str(out)]) == 0  # fmt: skip
+        err = capsys.readouterr().err
+        why = ", ".join(verdict["infeasible_because"])
+        note = f"gaitplan export: note: the gait is infeasible ({why}); exported as asked\n"
+        assert err == ("" if verdict["feasible"] else note)
+    assert seen == {True, False}

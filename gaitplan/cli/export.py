@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from gaitplan.cli.common import (
     add_model_arguments,
@@ -112,6 +113,10 @@ def _run_export(args: argparse.Namespace) -> int:
                 folder.rmdir()
         raise
     report_written(written, args)
+    if not result.feasible:  # a controller would be handed a gait that breaks a limit
+        why = ", ".join(result.infeasible_because())
+        print(f"{args.prog}: note: the gait is infeasible ({why}); exported as asked",
+              file=sys.stderr)  # fmt: skip
     return 0
 
 
