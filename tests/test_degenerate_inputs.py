@@ -184,3 +184,12 @@ def test_a_gait_scalar_no_leg_can_follow_is_refused_naming_it(capsys, option, na
     a phase of a vanishing share of the step: one line naming the option, no warning."""
     gait = ["--step-length", "0.3", "--com-height", "0.65"] if command == "evaluate" else []
     _refused(capsys, main([command, "--speed", "0.4", *gait, *option, "--json"]), named)
+
+
+def test_a_gait_without_motion_is_not_written_to_a_file(capsys, tmp_path):
+    """S = 0.9 m the legs cannot reach: --save and --csv would hold NaN joint columns (that
+    neither play nor export can read back): refused in one line, exit 2, no file."""
+    gait = ["--speed", "0.4", "--step-length", "0.9", "--com-height", "0.65"]
+    for out in (["--save", str(tmp_path / "x.npz")], ["--csv", str(tmp_path / "x.csv")]):
+        assert "legs cannot reach" in _refused(capsys, main(["evaluate", *gait, *out]), out[0])
+    assert list(tmp_path.iterdir()) == []

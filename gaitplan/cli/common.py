@@ -348,12 +348,22 @@ def add_output_arguments(p: argparse.ArgumentParser, what: str) -> None:
 def save_outputs(result, args: argparse.Namespace) -> list:
     """Write ``--save`` and ``--csv`` of an EvalResult; the paths written, in order.
 
-    Both are written and synced to temporary files before either is renamed into
+    A gait without a joint motion (its legs cannot reach) is refused: its file would hold
+    NaN. Both are written and synced to temporary files before either is renamed into
     place (:func:`gaitplan.fileio.write_together`), so a failure writing the second
     (a full disk) leaves neither new file, and any old files at those paths intact.
     """
+    import numpy as np
+
     from gaitplan.fileio import write_together
 
+    if (args.save or args.csv) and not np.isfinite(result.q).all():
+        # no motion (its legs cannot reach): the joint columns would be NaN, and neither
+        # play nor export could read the file back
+        raise UsageError(
+            f"{'--save' if args.save else '--csv'}: the gait has no joint motion to write "
+            f"(infeasible: {', '.join(result.infeasible_because())}; its legs cannot reach)"
+        )
     written = []
     with write_together():
         if args.save:
