@@ -57,6 +57,10 @@ _T_RTOL = 1e-14
 _MAX_NEWTON = 60
 _N_SEG = 5
 _N_BOUND = 6
+#: Uniform samples of the reach's bracketing grid (GC).
+_N_BRACKET = 24
+#: score_batch's scratch of fixed size (floats): st, sw, soles, offs, res.
+_WORK_FIXED = 34
 
 
 @nb.njit(cache=True, inline="always")
@@ -512,6 +516,29 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
     (module docstring). With ``gc_only`` only GC's worst, time and margin are
     computed.
     """
+    n = n_samples + 2 * (_N_BOUND - 2)
+    nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
+    # The one allocation: numba's reference counting stays out of the loop (_score_all).
+    work = np.zeros(9 * _N_SEG + _N_BOUND + n + 7 * nbk + _WORK_FIXED)
+    iwork = np.zeros(n + nbk, dtype=np.int64)
+    _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork)
+
+
+@nb.njit(cache=True, inline="always")
+def _view(buf, at, shape):
+    """buf[at : at + prod(shape)] as an array of ``shape`` (a view), and the offset after it."""
+    size = 1
+    for d in shape:
+        size *= d
+    return buf[at : at + size].reshape(shape), at + size
+
+
+@nb.njit(cache=True, _nrt=False)
+def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
+    """The loop of :func:`score_batch` over its candidates, compiled without numba's
+    reference counting: the views it takes per sample (of ``params`` and of the scratch
+    arrays, all views of ``work`` and ``iwork``) would otherwise each cost an atomic
+    increment and decrement (measured: 11 % of the kernel)."""
     scal = params[0:12]
     legs = params[12:40].reshape((2, 14))
     coef = params[40:76].reshape((2, 3, 6))
@@ -525,24 +552,29 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
     W, C, dsp, grav = scal[0], scal[1], scal[2], scal[3]
     ea, eb, hx_azr, hy_azr = scal[4], scal[5], scal[6], scal[7]
     mass, fsign, gc_lo, gc_hi = scal[8], scal[9], scal[10], scal[11]
-    tab = np.empty((9, _N_SEG))
-    bnd = np.empty(_N_BOUND)
     n = n_samples + 2 * (_N_BOUND - 2)
-    ts = np.empty(n)
-    ss = np.empty(n, dtype=np.int64)
-    nbk = 24 + 2 * (_N_BOUND - 2)
-    tg = np.empty(nbk)
-    sg = np.empty(nbk, dtype=np.int64)
-    st = np.empty(8)
-    sw = np.empty(6)
-    soles = np.zeros((2, 3))
+    nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
+    tab, at = _view(work, 0, (9, _N_SEG))
+    bnd, at = _view(work, at, (_N_BOUND,))
+    ts, at = _view(work, at, (n,))
+    tg, at = _view(work, at, (nbk,))
+    st, at = _view(work, at, (8,))
+    sw, at = _view(work, at, (6,))
+    soles, at = _view(work, at, (2, 3))
+    offs, at = _view(work, at, (2, 3))
+    fgg, at = _view(work, at, (2, 3, nbk))
+    res, at = _view(work, at, (2, 4))
+    ss, iat = _view(iwork, 0, (n,))
+    sg, iat = _view(iwork, iat, (nbk,))
+    if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
+        for k in range(S.shape[0]):
+            out[k, STATUS] = INVALID
+        return
     soles[0, 1] = 0.5 * W
     soles[1, 1] = -0.5 * W
-    offs = np.empty((2, 3))
-    offs[0] = legs[0, 0:3]
-    offs[1] = legs[1, 0:3]
-    fgg = np.empty((2, 3, nbk))
-    res = np.empty((2, 4))
+    for leg in range(2):
+        for a in range(3):
+            offs[leg, a] = legs[leg, a]
     geo_l = legs[0, 6:11]
     geo_r = legs[1, 6:11]
     k_count = S.shape[0]
@@ -563,7 +595,7 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
         t_ss = tab[8, 2]
         dxh = tab[8, 4]
         # GC: the analytic reach of both legs (longest, then shortest; left, then right).
-        _grid(bnd, 24, tg, sg)
+        _grid(bnd, _N_BRACKET, tg, sg)
         _reach(tab, T, om, s, C, t_ss, z, tg, sg, soles, offs, st, sw, fgg, res)
         gc_w = -np.inf
         gc_t = 0.0

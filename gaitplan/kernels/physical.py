@@ -141,7 +141,7 @@ N_JP = 16
 _COM_TOL = 1e-11  # [m], the placement's convergence (numpy: 0.01 COM_TOLERANCE)
 _COM_MAX_ITER = 30
 _QD_TOL = 1e-9  # [rad/s], drive.QD_TOLERANCE
-_N_BRACKET = 24
+_N_BRACKET = paper._N_BRACKET
 
 
 _N_SEG = paper._N_SEG
@@ -1055,15 +1055,6 @@ def score_batch(
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _view(buf, at, shape):
-    """buf[at : at + prod(shape)] as an array of ``shape`` (a view), and the offset after it."""
-    size = 1
-    for d in shape:
-        size *= d
-    return buf[at : at + size].reshape(shape), at + size
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _score_all(
     V,
     S,
@@ -1108,55 +1099,55 @@ def _score_all(
     branches = legf[0, L_BACKWARD] > 0.0 or legf[1, L_BACKWARD] > 0.0
     at = 0
     iat = 0
-    tab, at = _view(work, at, (9, _N_SEG))
-    bnd, at = _view(work, at, (_N_BOUND,))
+    tab, at = paper._view(work, at, (9, _N_SEG))
+    bnd, at = paper._view(work, at, (_N_BOUND,))
     n = n_samples + 2 * (_N_BOUND - 2)
-    ts, at = _view(work, at, (n,))
-    ss, iat = _view(iwork, iat, (n,))
+    ts, at = paper._view(work, at, (n,))
+    ss, iat = paper._view(iwork, iat, (n,))
     nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
-    tg, at = _view(work, at, (nbk,))
-    sg, iat = _view(iwork, iat, (nbk,))
-    st, at = _view(work, at, (8,))
-    sw, at = _view(work, at, (6,))
-    soles, at = _view(work, at, (2, 3))
-    offs, at = _view(work, at, (2, 3))
-    fgg, at = _view(work, at, (2, 3, nbk))
-    res, at = _view(work, at, (2, 4))
+    tg, at = paper._view(work, at, (nbk,))
+    sg, iat = paper._view(iwork, iat, (nbk,))
+    st, at = paper._view(work, at, (8,))
+    sw, at = paper._view(work, at, (6,))
+    soles, at = paper._view(work, at, (2, 3))
+    offs, at = paper._view(work, at, (2, 3))
+    fgg, at = paper._view(work, at, (2, 3, nbk))
+    res, at = paper._view(work, at, (2, 4))
     # per-sample scratch
-    c_plan, at = _view(work, at, (3,))
-    pt, at = _view(work, at, (3,))
-    off1, at = _view(work, at, (3,))
-    rate1, at = _view(work, at, (3,))
-    acc1, at = _view(work, at, (3,))
-    trunk, at = _view(work, at, (6,))
-    sc, at = _view(work, at, (2, 3, 6))
-    R, at = _view(work, at, (2, 6, 3, 3))
-    P, at = _view(work, at, (2, 6, 3))
-    Wx, at = _view(work, at, (2, 6, 3))
-    Cx, at = _view(work, at, (2, 6, 3))
-    SF, at = _view(work, at, (2, 3))
-    H, at = _view(work, at, (2, 6, 3))
-    G, at = _view(work, at, (2, 3, 6))
-    A, at = _view(work, at, (3, 3))
-    vs, at = _view(work, at, (2, 3))
-    acs, at = _view(work, at, (2, 3))
-    qd, at = _view(work, at, (2, 6))
-    qdd, at = _view(work, at, (2, 6))
-    omega, at = _view(work, at, (6, 3))
-    alpha, at = _view(work, at, (6, 3))
-    accc, at = _view(work, at, (6, 3))
-    acc_s, at = _view(work, at, (6,))
-    fb, at = _view(work, at, (2, 6, 3))
-    mom, at = _view(work, at, (2, 6, 3))
-    lim_w, at = _view(work, at, (6,))
-    lim_t, at = _view(work, at, (6,))
-    util, at = _view(work, at, (6,))
-    wrench, at = _view(work, at, (2, 6))
-    tau, at = _view(work, at, (2, 6))
-    qang, at = _view(work, at, (2, 6))
-    i_prev, at = _view(work, at, (nj,))
-    isq, at = _view(work, at, (nj,))
-    jr, at = _view(work, at, (N_JR, nj))
+    c_plan, at = paper._view(work, at, (3,))
+    pt, at = paper._view(work, at, (3,))
+    off1, at = paper._view(work, at, (3,))
+    rate1, at = paper._view(work, at, (3,))
+    acc1, at = paper._view(work, at, (3,))
+    trunk, at = paper._view(work, at, (6,))
+    sc, at = paper._view(work, at, (2, 3, 6))
+    R, at = paper._view(work, at, (2, 6, 3, 3))
+    P, at = paper._view(work, at, (2, 6, 3))
+    Wx, at = paper._view(work, at, (2, 6, 3))
+    Cx, at = paper._view(work, at, (2, 6, 3))
+    SF, at = paper._view(work, at, (2, 3))
+    H, at = paper._view(work, at, (2, 6, 3))
+    G, at = paper._view(work, at, (2, 3, 6))
+    A, at = paper._view(work, at, (3, 3))
+    vs, at = paper._view(work, at, (2, 3))
+    acs, at = paper._view(work, at, (2, 3))
+    qd, at = paper._view(work, at, (2, 6))
+    qdd, at = paper._view(work, at, (2, 6))
+    omega, at = paper._view(work, at, (6, 3))
+    alpha, at = paper._view(work, at, (6, 3))
+    accc, at = paper._view(work, at, (6, 3))
+    acc_s, at = paper._view(work, at, (6,))
+    fb, at = paper._view(work, at, (2, 6, 3))
+    mom, at = paper._view(work, at, (2, 6, 3))
+    lim_w, at = paper._view(work, at, (6,))
+    lim_t, at = paper._view(work, at, (6,))
+    util, at = paper._view(work, at, (6,))
+    wrench, at = paper._view(work, at, (2, 6))
+    tau, at = paper._view(work, at, (2, 6))
+    qang, at = paper._view(work, at, (2, 6))
+    i_prev, at = paper._view(work, at, (nj,))
+    isq, at = paper._view(work, at, (nj,))
+    jr, at = paper._view(work, at, (N_JR, nj))
     if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
         for k in range(S.shape[0]):
             out[k, STATUS] = INVALID
