@@ -211,9 +211,12 @@ def _kernel():
 
 
 def _one_signature(x: np.ndarray) -> np.ndarray:
-    """``x`` contiguous and writeable, so that a kernel compiles (and caches) one signature:
-    a strided slice or a read-only view (``np.broadcast_to``) would each be another."""
-    return np.require(x, requirements=("C", "W"))
+    """``x`` (float) contiguous and writeable, so that a kernel compiles (and caches) one
+    signature: a strided slice or a read-only view (``np.broadcast_to``) would each be
+    another. (The flags checked directly: np.require costs more than a small kernel call.)"""
+    if x.flags.c_contiguous and x.flags.writeable:
+        return x
+    return np.array(x, dtype=float)
 
 
 def _candidates(speed, S, z) -> tuple[np.ndarray, np.ndarray] | None:
@@ -261,18 +264,19 @@ def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
     from gaitplan.scoring.results import Scores
 
     kr = _kernel()
-    ok = out[:, kr.OK_ : kr.OK_ + kr.N_CON] != 0.0
     names = inputs.names
+    cols = out.T  # (N_OUT, K): a constraint's values are a row (one view each)
+    nc = len(names)
     return Scores(
         step_length=np.array(S, dtype=float).reshape(-1),
         com_height=np.array(z, dtype=float).reshape(-1),
-        msr=out[:, kr.MSR],
-        energy=out[:, kr.ENERGY],
-        feasible=out[:, kr.FEASIBLE] != 0.0,
-        ok={n: ok[:, i] for i, n in enumerate(names)},
-        worst={n: out[:, kr.WORST + i] for i, n in enumerate(names)},
-        time={n: out[:, kr.TIME + i] for i, n in enumerate(names)},
-        margin={n: out[:, kr.MARGIN + i] for i, n in enumerate(names)},
+        msr=cols[kr.MSR],
+        energy=cols[kr.ENERGY],
+        feasible=cols[kr.FEASIBLE] != 0.0,
+        ok=dict(zip(names, cols[kr.OK_ : kr.OK_ + nc] != 0.0, strict=True)),
+        worst=dict(zip(names, cols[kr.WORST : kr.WORST + nc], strict=True)),
+        time=dict(zip(names, cols[kr.TIME : kr.TIME + nc], strict=True)),
+        margin=dict(zip(names, cols[kr.MARGIN : kr.MARGIN + nc], strict=True)),
     )
 
 
