@@ -46,7 +46,7 @@ def _refused(capsys, code: int, name: str) -> str:
         (("0.4", "1e-300", "0.8"), "step_length"),
         (("1e300", "0.3", "0.8"), "speed"),
         (("1e-300", "0.3", "0.8"), "speed"),
-        (("0.4", "1e300", "0.8"), "speed"),
+        (("0.4", "1e300", "0.8"), "step_length"),
         (("0.4", "0.3", "1e-300"), "com_height"),
     ],
 )
@@ -193,3 +193,15 @@ def test_a_gait_without_motion_is_not_written_to_a_file(capsys, tmp_path):
     for out in (["--save", str(tmp_path / "x.npz")], ["--csv", str(tmp_path / "x.csv")]):
         assert "legs cannot reach" in _refused(capsys, main(["evaluate", *gait, *out]), out[0])
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("option", "named"),
+    [(["--z-min", "1e-300"], "com_height"), (["--s-max", "1e300"], "step_length")],
+)
+def test_a_search_box_cosh_cannot_follow_names_the_box_not_the_speed(capsys, option, named):
+    """omega T / 2 > 700 (cosh overflows) because of the box, at a walking speed: the error
+    names the COM height or the step length, not the 0.4 m/s speed."""
+    line = _refused(capsys, main(["optimize", "--speed", "0.4", "--model", "paper", *option]),
+                    named)  # fmt: skip
+    assert "speed = 0.4 is invalid" not in line

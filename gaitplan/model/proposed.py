@@ -33,6 +33,8 @@ gait and a batch of thousands.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from gaitplan.exceptions import GaitplanError, ParameterError
@@ -184,19 +186,32 @@ _MAX_OMEGA_HALF_PERIOD = 700.0
 
 
 def _check_range(g: GaitBatch) -> None:
-    """Reject candidates whose omega T / 2 would overflow cosh: the pattern is not representable."""
+    """Reject candidates whose omega T / 2 would overflow cosh: the pattern is not representable.
+
+    omega T / 2 = sqrt(g / z_c) S / (2 V); the error names the factor further from a walk's
+    scale (|log10| of V [m/s], S [m] or z_c [m]), as :func:`~gaitplan.model.params.check_period`
+    does: ``--speed 1e-300`` names the speed, ``--z-min 1e-300`` the COM height.
+    """
     wt = g.omega * g.period / 2
     bad = ~(wt <= _MAX_OMEGA_HALF_PERIOD)
     if bad.any():
         k = int(np.flatnonzero(bad.reshape(-1))[0])
-        s, z = float(g.step_length[k, 0]), float(g.com_height[k, 0])
-        v_min = s * float(g.omega[k, 0]) / (2 * _MAX_OMEGA_HALF_PERIOD)
-        raise ParameterError(
-            "speed",
-            float(g.speed[k, 0]),
-            f"> {v_min:.3g} m/s for S = {s:g} m, z_c = {z:g} m (omega T/2 would exceed "
-            f"{_MAX_OMEGA_HALF_PERIOD:g} and cosh overflow)",
-        )
+        v, s = float(g.speed[k, 0]), float(g.step_length[k, 0])
+        z, omega = float(g.com_height[k, 0]), float(g.omega[k, 0])
+        why = f"(omega T/2 would exceed {_MAX_OMEGA_HALF_PERIOD:g} and cosh overflow)"
+        scale = {"speed": abs(math.log10(v)), "step_length": abs(math.log10(s)),
+                 "com_height": abs(math.log10(z))}  # fmt: skip
+        named = max(scale, key=scale.get)
+        if named == "com_height":
+            z_min = g.gravity * (s / (2 * _MAX_OMEGA_HALF_PERIOD * v)) ** 2
+            raise ParameterError("com_height", z, f"> {z_min:.3g} m for V = {v:g} m/s, "
+                                 f"S = {s:g} m {why}")  # fmt: skip
+        if named == "step_length":
+            s_max = 2 * _MAX_OMEGA_HALF_PERIOD * v / omega
+            raise ParameterError("step_length", s, f"< {s_max:.3g} m for V = {v:g} m/s, "
+                                 f"z_c = {z:g} m {why}")  # fmt: skip
+        v_min = s * omega / (2 * _MAX_OMEGA_HALF_PERIOD)
+        raise ParameterError("speed", v, f"> {v_min:.3g} m/s for S = {s:g} m, z_c = {z:g} m {why}")
 
 
 def _solve_v_ss(
