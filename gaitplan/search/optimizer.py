@@ -6,18 +6,17 @@ on S and z_c.
 
 Method:
 1. A coarse grid over the bounds finds the basin and gives the feasibility/MSR
-   map (the paper's Fig. 5). All grid points are scored in batched calls.
-2. From the best feasible grid points, SLSQP (scipy.optimize) refines the
-   optimum with the constraint margins as inequality constraints. The
-   pruning constraints (GC) are the ones beyond which the legs cannot reach
-   and no torque exists; the objective is therefore evaluated at S clipped to
-   the reach S_max(z_c) (found from the pattern alone, no inverse kinematics)
-   plus a linear penalty beyond it, so that it is finite and continuous
-   everywhere SLSQP may probe.
-3. A polishing pattern search on a 1 mm -> 0.1 mm stencil makes sure that no
-   feasible neighbour is better.
+   map (the paper's Fig. 5). All grid points are scored in batched calls. Under
+   the physical model (or where the joint ranges leave no grid point feasible)
+   rows of candidates just under the reach join them: the feasible region is
+   then a thin band there, which the grid's rows miss.
+2. From the best feasible of these, a pattern search (a 16-point stencil,
+   1 mm halved down to 1 um) moves to the best feasible neighbour until none
+   is better; where the optimum lies on the reach (the pruning constraints,
+   GC, found from the pattern alone: no inverse kinematics), a 1-D search
+   follows the reach boundary, and the pattern search polishes again.
 
-Which constraints bind at the optimum is decided by probing: a constraint (or
+Which constraints bindWhich constraints bind at the optimum is decided by probing: a constraint (or
 a bound) binds when a small move that would lower J is stopped by it.
 """
 
@@ -208,7 +207,7 @@ def optimize(
         bounds: Search box (default :func:`default_bounds`: for the paper's robot
             S in [0.05, 1.2] m, z_c in [0.35, 0.85] m).
         grid_shape: Coarse grid points (n_S, n_z) for the basin and the map.
-        starts: How many of the best grid points SLSQP starts from.
+        starts: How many of the best grid points the pattern search starts from.
         keep_result: Evaluate the optimum once more with its full trajectories.
 
     Returns:
@@ -264,8 +263,7 @@ def optimize(
         if not np.isfinite(starts_m[i]):
             continue
         x0 = (float(starts_S[i]), float(starts_z[i]))
-        x = _refine(obj, x0, bounds, reach)
-        x = _polish(obj, x, bounds)
+        x = _polish(obj, x0, bounds)
         if obj.problem.reach_margin(speed, np.array([x[0]]), np.array([x[1]]))[0] < 1e-3:
             x = _polish(obj, _follow_reach(obj, x, bounds, reach), bounds, h0=1e-4)
         m = _feasible_msr(obj, *x)
@@ -423,86 +421,6 @@ def _follow_reach(
         if m[i] < m_best:
             best, m_best = (float(S[i]), float(z[i])), float(m[i])
     return best
-
-
-def _refine(
-    obj: _Objective, x0: tuple[float, float], bounds: Bounds, reach: _Reach
-) -> tuple[float, float]:
-    """SLSQP from a feasible grid point; returns x0 if it does not find better.
-
-    Beyond the reach the objective is J at the nearest reachable point plus a
-    linear penalty, so that it stays finite and continuous; the pruning
-    constraints (GC) are judged at the point itself (their margin is smooth and
-    needs no IK), the others at its projection. A point and its two
-    finite-difference neighbours are scored in one batched call.
-    """
-    (s_lo, s_hi), (z_lo, z_hi) = bounds.step_length, bounds.com_height
-    scale = np.array([s_hi - s_lo, z_hi - z_lo])
-    lo = np.array([s_lo, z_lo])
-    h = 1e-6
-    pruning = [c.name for c in obj.problem.constraints if c.prunes]
-    cache: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
-
-    def values(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(f, g) at u, u + h e_S, u + h e_z: objective (3,) and margins (3, n_constraints)."""
-        key = (float(u[0]), float(u[1]))
-        if key not in cache:
-            pts = np.clip(u + np.array([[0.0, 0.0], [h, 0.0], [0.0, h]]), 0.0, 1.0)
-            x = lo + pts * scale
-            S_p, z_p = reach.project(x[:, 0], x[:, 1])
-            S_p = np.maximum(S_p, s_lo)
-            sc = obj.score(S_p, z_p)
-            outside = (x[:, 0] - S_p) / scale[0] + (x[:, 1] - z_p) / scale[1]
-            f = np.where(np.isfinite(sc.msr), sc.msr, 1e3) + 10.0 * outside
-            # The pruning constraints at the point itself (smooth, from the pattern alone), not
-            # at its projection; where nothing was projected the score already holds them.
-            moved = (S_p != x[:, 0]) | (z_p != x[:, 1])
-            held = [np.minimum.reduce([sc.margin[n] for n in pruning])] if pruning else []
-            if held and moved.any():
-                held[0][moved] = obj.problem.reach_margin(obj.speed, x[moved, 0], x[moved, 1])
-            # + 1e-8: the verdicts' round-off tolerance; the proposed ZMP sits exactly on
-            # the AZR edge (margin 0 up to round-off), which must not read as violated. A
-            # constraint on the motion is not judged (NaN) where the legs do not reach: it
-            # reads as violated there by as much as the reach is (SLSQP cannot take a NaN).
-            unreached = np.minimum(held[0], 0.0) if held else np.full(3, -1.0)
-            other = [np.where(np.isnan(sc.margin[n]), unreached, sc.margin[n] + 1e-8)
-                     for n in sc.margin if n not in pruning]  # fmt: skip
-            g = np.column_stack([*held, *other])
-            if len(cache) > 512:
-                cache.clear()
-            cache[key] = (f, g)
-        return cache[key]
-
-    def fun(u):
-        return values(u)[0][0]
-
-    def jac(u):
-        f = values(u)[0]
-        return np.array([f[1] - f[0], f[2] - f[0]]) / h
-
-    def cons(u):
-        return values(u)[1][0]
-
-    def cons_jac(u):
-        g = values(u)[1]
-        return np.column_stack([g[1] - g[0], g[2] - g[0]]) / h
-
-    from scipy.optimize import minimize  # SciPy's import is costly: only when polishing
-
-    u0 = (np.asarray(x0) - lo) / scale
-    res = minimize(
-        fun,
-        u0,
-        jac=jac,
-        method="SLSQP",
-        bounds=[(0.0, 1.0), (0.0, 1.0)],
-        constraints=[{"type": "ineq", "fun": cons, "jac": cons_jac}],
-        options={"ftol": 1e-10, "maxiter": 12},
-    )
-    x = tuple(float(v) for v in lo + np.clip(res.x, 0.0, 1.0) * scale)
-    if _feasible_msr(obj, *x) <= _feasible_msr(obj, *x0):
-        return x
-    return (float(x0[0]), float(x0[1]))
 
 
 _STENCIL = np.array(

@@ -99,7 +99,7 @@ class OptimizeJob:
         speed: V [m/s].
         bounds: Search box (None: the problem's default box).
         grid_shape: The optimiser's coarse grid (n_S, n_z).
-        starts: How many of the best grid points SLSQP starts from.
+        starts: How many of the best grid points the pattern search starts from.
         keep_result: Evaluate the optimum once more with its trajectories.
     """
 
@@ -333,13 +333,12 @@ def warm_up(problem: Problem, speed: float, step_length: float, com_height: floa
 
     Scores one candidate and its reach margin (importing numba and loading the compiled
     kernel from numba's cache, or compiling it on the first run, which the kernel's first
-    call says on stderr) and imports SciPy's optimiser, so that the workers of a
-    :class:`ProblemPool`, forked afterwards, inherit them instead of each loading them again.
+    call says on stderr), so that the workers of a :class:`ProblemPool`, forked afterwards,
+    inherit it instead of each loading it again.
     """
     S, z = np.array([step_length]), np.array([com_height])
     problem.score(speed, S, z)
     problem.reach_margin(speed, S, z)
-    import scipy.optimize  # noqa: F401  (the optimiser's SLSQP: once here, not per worker)
 
 
 # ----------------------------------------------------------------- the runner

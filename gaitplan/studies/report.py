@@ -138,7 +138,7 @@ def _settings_rows(cfg: dict) -> str:
         "kinematics) |",
         f"| search box | S in [{b['step_length'][0]}, {b['step_length'][1]}] m, "
         f"z_c in [{b['com_height'][0]}, {b['com_height'][1]}] m; coarse grid "
-        f"{cfg['grid_shape'][0]} x {cfg['grid_shape'][1]}, then SLSQP and a pattern search |",
+        f"{cfg['grid_shape'][0]} x {cfg['grid_shape'][1]}, then a pattern search |",
         f"| Fig. 5 | V = {cfg['map_speed']} m/s, map {cfg['map_shape'][0]} x "
         f"{cfg['map_shape'][1]} (S x z_c), slices of {cfg['slice_points']} points |",
         f"| Fig. 6 | V = {_speeds(cfg['fig6_speeds'])} m/s |",
