@@ -146,9 +146,9 @@ _N_BRACKET = paper._N_BRACKET
 
 _N_SEG = paper._N_SEG
 _N_BOUND = paper._N_BOUND
-#: Scratch of score_batch of fixed size (floats): its arrays but tab, bnd, ts, tg, fgg,
+#: Scratch of score_batch of fixed size (floats): its arrays but tab, bnd, ts, sts, tg, fgg,
 #: i_prev, isq and jr, whose sizes depend on the sample counts and the number of joints.
-_WORK_FIXED = 616
+_WORK_FIXED = 608
 
 
 # The paper kernel's helpers are inline="always" (numba inlines their IR at every call
@@ -1025,7 +1025,7 @@ def score_batch(
     nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
     nj = jp.shape[1]
     # The one allocation (numba's reference counting stays out of the loop, _score_all).
-    work = np.zeros(_WORK_FIXED + 9 * _N_SEG + _N_BOUND + n + 7 * nbk + (2 + N_JR) * nj)
+    work = np.zeros(_WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * nj)
     iwork = np.zeros(n + nbk, dtype=np.int64)
     _score_all(
         V,
@@ -1107,7 +1107,7 @@ def _score_all(
     nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
     tg, at = paper._view(work, at, (nbk,))
     sg, iat = paper._view(iwork, iat, (nbk,))
-    st, at = paper._view(work, at, (8,))
+    sts, at = paper._view(work, at, (n, 8))  # the pattern's state at each sample
     sw, at = paper._view(work, at, (6,))
     soles, at = paper._view(work, at, (2, 3))
     offs, at = paper._view(work, at, (2, 3))
@@ -1153,6 +1153,7 @@ def _score_all(
             out[k, STATUS] = INVALID
         return
     _reciprocals(jp, jr)
+    st = sts[0]  # scratch state (the reach, WB_GEOMETRY) until the pattern's pass fills sts
     soles[0, 1] = 0.5 * W
     soles[1, 1] = -0.5 * W
     for leg in range(2):
@@ -1224,11 +1225,13 @@ def _score_all(
         # Pattern-level constraints (the lumped model's SC, FFL, YML).
         zmp_w = fr_w = yaw_w = -np.inf
         zmp_t = fr_t = yaw_t = 0.0
-        if need[ZMP] or need[FRICTION] or need[YAW]:
+        stored = need[ZMP] or need[FRICTION] or need[YAW]  # states kept for the body's pass
+        if stored:
             for i in range(n):
                 t = ts[i]
                 seg = ss[i]
                 ph = _phase(seg)
+                st = sts[i]
                 _state(tab, om, t, seg, st)
                 p = st[6]
                 q = st[7]
@@ -1282,7 +1285,11 @@ def _score_all(
             t = ts[i]
             seg = ss[i]
             ph = _phase(seg)
-            _state(tab, om, t, seg, st)
+            if stored:
+                st = sts[i]
+            else:
+                st = sts[0]
+                _state(tab, om, t, seg, st)
             _swing(s, C, t_ss, t, ph, sw)
             c_plan[0] = st[0]
             c_plan[1] = st[1]
