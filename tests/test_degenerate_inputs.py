@@ -114,13 +114,24 @@ def test_the_shortest_accepted_period_gives_finite_outputs(capsys, tmp_path, mod
         assert obj["msr"] == pytest.approx(_no_nan(near)["msr"], rel=1e-5)
 
 
-@pytest.mark.parametrize("speed", ["1e300", "1e-300"])
-def test_optimize_refuses_a_speed_it_cannot_represent(capsys, tmp_path, speed):
-    """optimize: one line naming the speed, exit 2, no file."""
-    code = main(["optimize", "--speed", speed, "--model", "paper", "--json",
+@pytest.mark.parametrize("model", ["physical", "paper"])
+@pytest.mark.parametrize("speed", ["1e300", "1e-300", "1e59"])
+def test_optimize_refuses_a_speed_it_cannot_represent(capsys, tmp_path, speed, model):
+    """optimize: one line naming the speed, exit 2, no file. At 1e59 m/s only the search
+    box's shortest steps (0.05 m: T = 5e-61 s) are below MIN_PERIOD: the compiled scorers
+    refuse them as the numpy pipeline does (they used to score them, "feasible", J = 0)."""
+    code = main(["optimize", "--speed", speed, "--model", model, "--json",
                  "--save", str(tmp_path / "x.npz")])  # fmt: skip
     _refused(capsys, code, "speed")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_compiled_scorers_period_bound_is_the_models():
+    """The kernels' copy of the shortest period (a numba global is frozen at compile time)."""
+    pytest.importorskip("numba")
+    from gaitplan.kernels import paper
+
+    assert paper._MIN_PERIOD == MIN_PERIOD
 
 
 @pytest.mark.parametrize("speeds", ["1e300", "0.4,1e-300"])

@@ -53,6 +53,10 @@ _MAX_ITER_VSS = 100
 _MAX_OMEGA_HALF_PERIOD = 700.0
 #: Shortest T_ds [s] the kernel scores (shorter ones underflow; the numpy path scores them).
 _MIN_DSP_TIME = 1e-150
+#: Shortest step period S / V [s] the kernel scores: model.params.MIN_PERIOD (a test checks
+#: they are equal), below which the numpy path refuses the gait (a numba global is frozen
+#: into the compiled code, hence a copy here).
+_MIN_PERIOD = 1e-60
 _T_RTOL = 1e-14
 _MAX_NEWTON = 60
 _N_SEG = 5
@@ -69,13 +73,15 @@ def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
 
     Rows of tab: x_t0, x_a, x_b, x_c2, y_t0, y_a, y_b, y_d2; row 8 holds
     (omega, T, T_ss, T_ds, dx) where dx is the COM travel in half a DSP.
-    Returns False when omega T / 2 overflows cosh (the numpy path raises then) or T_ds
-    underflows (the numpy path scores it NaN).
+    Returns False when the period is below :data:`_MIN_PERIOD` or omega T / 2 overflows
+    cosh (the numpy path raises then), or T_ds underflows (the numpy path scores it NaN).
     """
     T = S / V
     t_ds = dsp_ratio * T
     t_ss = T - t_ds
     om = math.sqrt(grav / zc)
+    if not S >= _MIN_PERIOD * V:  # the numpy path refuses the gait (params.check_period)
+        return False
     if not om * T / 2 <= _MAX_OMEGA_HALF_PERIOD:
         return False
     if not t_ds >= _MIN_DSP_TIME:  # T underflows: the numpy path gives its NaN scores
