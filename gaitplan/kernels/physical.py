@@ -42,9 +42,9 @@ The helpers allocate nothing and are compiled without numba's reference counting
 the counting's atomic operations otherwise cost more than the arithmetic (measured:
 about 3x the whole kernel's time). So is the loop over the candidates
 (:func:`_score_all`), whose scratch arrays are views of one buffer that
-:func:`score_batch` allocates: the reference counting of the calls it makes per
-sample cost another 15 % of the kernel. Only :func:`score_batch`, which allocates,
-keeps it.
+:func:`score_batch`, a Python function, allocates: the reference counting of the
+calls it makes per sample cost another 15 % of the kernel. Nothing compiled here
+allocates or counts references.
 
 The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`: numba's disk
 cache of this module does not see edits to that one (clear ``__pycache__`` after
@@ -310,6 +310,19 @@ def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _link_coms(leg, com, R, p, c):
+    """The links' COMs c (6, 3) of one leg's chain pose: p_i + R_i com_i (world axes)."""
+    for i in range(6):
+        for a in range(3):
+            c[i, a] = (
+                p[i, a]
+                + R[i, a, 0] * com[leg, i, 0]
+                + R[i, a, 1] * com[leg, i, 1]
+                + R[i, a, 2] * com[leg, i, 2]
+            )
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
     """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
     axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
@@ -360,13 +373,8 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
         k = 2 if i == 0 else (0 if i == 1 or i == 5 else 1)  # z, x, y, y, y, x
         for a in range(3):
             w[i, a] = signs[i] * R[i, a, k]
-            if with_com:
-                c[i, a] = (
-                    p[i, a]
-                    + R[i, a, 0] * com[leg, i, 0]
-                    + R[i, a, 1] * com[leg, i, 1]
-                    + R[i, a, 2] * com[leg, i, 2]
-                )
+    if with_com:
+        _link_coms(leg, com, R, p, c)
     for a in range(3):
         s_fk[a] = p[5, a] + sole[a]
 
@@ -438,13 +446,8 @@ def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_
                 + R[i, a, 1] * axes[leg, i, 1]
                 + R[i, a, 2] * axes[leg, i, 2]
             )
-            if with_com:
-                c[i, a] = (
-                    p[i, a]
-                    + R[i, a, 0] * com[leg, i, 0]
-                    + R[i, a, 1] * com[leg, i, 1]
-                    + R[i, a, 2] * com[leg, i, 2]
-                )
+    if with_com:
+        _link_coms(leg, com, R, p, c)
     for a in range(3):
         s_fk[a] = p[5, a] + R[5, a, 0] * sole[0] + R[5, a, 1] * sole[1] + R[5, a, 2] * sole[2]
 
@@ -983,32 +986,11 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     return p_bus, p_clip
 
 
-@nb.njit(cache=True, error_model="numpy")
-def score_batch(
-    V,
-    S,
-    zc,
-    scal,
-    legf,
-    pos,
-    rot,
-    rot_eye,
-    axes,
-    ax_k,
-    lcom,
-    lmass,
-    linertia,
-    cols,
-    jp,
-    need,
-    gc_kind,
-    regen,
-    n_samples,
-    gc_only,
-    out,
-):
+def score_batch(*args) -> None:
     """Score K candidates at speed V into out (K, N_OUT) (columns: module constants).
 
+    Arguments, in order: V, S (K,), zc (K,), scal, legf, pos, rot, rot_eye, axes, ax_k,
+    lcom, lmass, linertia, cols, jp, need, gc_kind, regen, n_samples, gc_only, out.
     scal (N_SCAL,): the S_* scalars; legf (2, N_LEGF): the L_* values of the left and
     right leg; pos (2, 6, 3), rot (2, 6, 3, 3), rot_eye (2, 6) bool, axes (2, 6, 3),
     ax_k (2, 6) (the axis's coordinate when it is +-e_k, else -1): each leg's chain
@@ -1020,38 +1002,20 @@ def score_batch(
     times of kinds that need the motion, energy and MSR are NaN without motion; status
     OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails),
     OUT_OF_RANGE or INVALID (the numpy path handles those). With ``gc_only`` only GC.
+    (The arguments of :func:`_score_all` but its scratch, which this allocates: the
+    compiled loop itself allocates nothing and counts no references.)
     """
+    n_samples, jp = args[_ARG_N_SAMPLES], args[_ARG_JP]
     n = n_samples + 2 * (_N_BOUND - 2)
     nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
     nj = jp.shape[1]
-    # The one allocation (numba's reference counting stays out of the loop, _score_all).
     work = np.zeros(_WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * nj)
     iwork = np.zeros(n + nbk, dtype=np.int64)
-    _score_all(
-        V,
-        S,
-        zc,
-        scal,
-        legf,
-        pos,
-        rot,
-        rot_eye,
-        axes,
-        ax_k,
-        lcom,
-        lmass,
-        linertia,
-        cols,
-        jp,
-        need,
-        gc_kind,
-        regen,
-        n_samples,
-        gc_only,
-        out,
-        work,
-        iwork,
-    )
+    _score_all(*args, work, iwork)
+
+
+#: Positions of n_samples and jp among score_batch's arguments.
+_ARG_JP, _ARG_N_SAMPLES = 14, 18
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
