@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 
 import numpy as np
 import pytest
@@ -216,3 +217,21 @@ def test_a_search_box_cosh_cannot_follow_names_the_box_not_the_speed(capsys, opt
     line = _refused(capsys, main(["optimize", "--speed", "0.4", "--model", "paper", *option]),
                     named)  # fmt: skip
     assert "speed = 0.4 is invalid" not in line
+
+
+@pytest.mark.parametrize("model", ["physical", "paper"])
+def test_drive_numbers_beyond_float64_are_refused_or_infeasible(capsys, model):
+    """A viscous friction whose power coefficients overflow (1e300 N m s: F_v^2) is refused
+    naming the motors; one whose currents overflow along the step (1e140) gives an infeasible
+    answer whose text and JSON hold no NaN, and no warning (the module turns them into
+    errors). (The paper model, without drive limits, scores it feasible at a huge but
+    finite J.)"""
+    gait = ["--speed", "0.4", "--step-length", "0.3", "--com-height", "0.8", "--model", model]
+    _refused(capsys, main(["evaluate", *gait, "--viscous-friction", "1e300"]), "motors")
+    assert main(["evaluate", *gait, "--viscous-friction", "1e140", "--json"]) == 0
+    obj = _no_nan(capsys.readouterr().out)
+    assert obj["feasible"] is (model == "paper")
+    assert main(["evaluate", *gait, "--viscous-friction", "1e140"]) == 0
+    text = capsys.readouterr().out
+    assert ("INFEASIBLE" in text) is (model == "physical")
+    assert re.search(r"\b(nan|inf)\b", text.lower()) is None

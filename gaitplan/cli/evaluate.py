@@ -102,6 +102,12 @@ _COLUMNS = (
 )
 
 
+def _percent(margin: float) -> str:
+    """A margin as a percentage: whole percents, or 3 significant digits beyond +-1e6 %."""
+    pct = 100 * margin
+    return f"{pct:.0f}%" if abs(pct) < 1e6 else f"{pct:.3g}%"
+
+
 def _joint_table(r) -> list[str]:
     """Per joint: each peak with its limit and margin (in %), '-' where no limit is given."""
     if not r.joints:
@@ -113,12 +119,12 @@ def _joint_table(r) -> list[str]:
         for key, _, _ in _COLUMNS:
             e = row[key]
             if e["value"] is None:
-                cells.append("-".rjust(22))
+                text = "-"
             elif e["limit"] is None:
-                cells.append(f"{e['value']:10.4g} (-)".rjust(22))
+                text = f"{e['value']:10.4g} (-)"
             else:
-                cells.append(f"{e['value']:.4g} ({e['limit']:.4g}, {100 * e['margin']:.0f}%)"
-                             .rjust(22))  # fmt: skip
+                text = f"{e['value']:.4g} ({e['limit']:.4g}, {_percent(e['margin'])})"
+            cells.append(" " + text.rjust(21))  # a space between cells, however wide
         lines.append(f"{joint:22s}" + "".join(cells))
     given = [k for k, _, _ in _COLUMNS[2:] if any(row[k]["limit"] is not None
                                                   for row in r.joints.values())]  # fmt: skip

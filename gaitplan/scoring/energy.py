@@ -67,13 +67,24 @@ def power_coefficients(
         np.array([getattr(m, f) for m in motors], dtype=float)
         for f in ("R_a", "K_t", "K_b", "n", "F_v")
     )
-    c = n**2 * (R_a * F_v**2 / K_t**2 + K_b * F_v / K_t)
-    if coefficients == "consistent":
-        a = R_a / (n**2 * K_t**2)
-        b = 2 * R_a * F_v / K_t**2 + K_b / K_t
-    else:
-        a = R_a / (n * K_t**2)
-        b = 2 * R_a * F_v / K_t**2 + n * K_b / K_t
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        c = n**2 * (R_a * F_v**2 / K_t**2 + K_b * F_v / K_t)
+        if coefficients == "consistent":
+            a = R_a / (n**2 * K_t**2)
+            b = 2 * R_a * F_v / K_t**2 + K_b / K_t
+        else:
+            a = R_a / (n * K_t**2)
+            b = 2 * R_a * F_v / K_t**2 + n * K_b / K_t
+    bad = ~(np.isfinite(a) & np.isfinite(b) & np.isfinite(c))
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        m = motors[j]
+        raise ParameterError(
+            "motors",
+            f"joint {j}: R_a {m.R_a:g}, K_t {m.K_t:g}, K_b {m.K_b:g}, n {m.n:g}, F_v {m.F_v:g}",
+            "values whose power coefficients (a = R_a / (n K_t)^2, b, c = n^2 (R_a F_v^2 / "
+            "K_t^2 + K_b F_v / K_t)) are finite floats",
+        )
     return PowerCoefficients(a=a, b=b, c=c)
 
 

@@ -501,7 +501,17 @@ class Problem:
             yield [self.joint_names.index(j) for j in leg.joint_names], motion
 
     def _run(self, gaits: GaitBatch) -> _Scored:
-        """The pipeline on K gaits: pattern constraints, kinematics once, motion constraints."""
+        """The pipeline on K gaits: pattern constraints, kinematics once, motion constraints.
+
+        Numbers too large for float64 (a drive's viscous friction of 1e300 N m s, say)
+        become inf or NaN without a warning: such a candidate's MSR or limits are then not
+        finite, which makes it infeasible with that reason (docs/model.md, "Non-finite
+        results and option limits"); the gait itself is refused before (its period).
+        """
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self._run_pipeline(gaits)
+
+    def _run_pipeline(self, gaits: GaitBatch) -> _Scored:
         step = self.pattern_step(gaits)
         k = len(gaits)
         results = {c.name: c.evaluate(step) for c in self.constraints if c.needs == "pattern"}
