@@ -120,3 +120,63 @@ def test_plots_drawn_by_the_plot_process_are_whole_pngs(capsys, tmp_path, speeds
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[-8:-4] == b"IEND"
         assert files[name] == hashlib.sha256(data).hexdigest()
     assert multiprocessing.active_children() == []
+
+
+def _figure_of(optima, path):
+    from gaitplan.viz.plots import plot_sweep
+
+    plot_sweep(optima, path)
+    return path.read_bytes()
+
+
+def test_fig6_is_the_figure_of_the_tables_optima(capsys, tmp_path):
+    """Fig. 6 of a physical run whose fast speeds have no gait (Fig. 6 may then be drawn before
+    the last of them are back) is, byte for byte, the figure drawn from the table's optima."""
+    import json
+
+    from gaitplan.search.optimizer import Optimum
+
+    out = tmp_path / "r"
+    code = main(["run", "--speeds", "0.6,0.7,0.8,0.9,1.0", "--out", str(out), "--workers", "2",
+                 "--quiet"])  # fmt: skip
+    assert code == 0, capsys.readouterr().err
+    rows = json.loads((out / "optimal_gaits.json").read_text())
+    assert [r["feasible"] for r in rows] == [True, True, False, False, False]
+    nan = float("nan")
+    optima = [Optimum(speed=r["speed"], feasible=r["feasible"], msr=nan if r["msr"] is None
+                      else r["msr"], step_length=nan if r["step_length"] is None
+                      else r["step_length"], com_height=nan if r["com_height"] is None
+                      else r["com_height"], binding=(), grid=None) for r in rows]  # fmt: skip
+    drawn = (out / "fig6_optimum_vs_speed.png").read_bytes()
+    assert drawn == _figure_of(optima, tmp_path / "again.png")
+
+
+@pytest.mark.parametrize("guess_holds", [True, False])
+def test_fig6_drawn_ahead_is_kept_only_where_its_guess_holds(tmp_path, guess_holds):
+    """Fig. 6 drawn while faster speeds still run takes them as infeasible: kept where they
+    are, drawn again (the file then the whole sweep's figure) where one walks."""
+    import math
+    from types import SimpleNamespace
+
+    from gaitplan.search.main_job import FIG6, _infeasible, _Plotter
+    from gaitplan.search.optimizer import Optimum
+    from gaitplan.search.runner import stop_executor
+
+    speeds = [0.5, 0.6, 0.7]
+    folder = SimpleNamespace(staging=tmp_path)
+    plotter = _Plotter()
+    try:
+        walks = Optimum(speed=0.6, feasible=True, step_length=0.1, com_height=0.8, msr=1.0,
+                        binding=(), grid=None)  # fmt: skip
+        plotter.draw_fig6(folder, [walks, walks, walks]).result()  # matplotlib warm
+        plotter.draw_fig6_ahead(folder, speeds, {0: _infeasible(0.5)})
+        assert plotter.fig6_ahead is not None and plotter.fig6_ahead[1] == [1, 2]
+        final = [_infeasible(0.5), _infeasible(0.6) if guess_holds else walks, _infeasible(0.7)]
+        future = plotter.draw_fig6(folder, final)
+        assert (future is plotter.fig6_ahead[0]) is guess_holds
+        future.result()
+        expected = _figure_of(final, tmp_path / "expected.png")
+        assert (tmp_path / FIG6).read_bytes() == expected
+        assert math.isnan(final[0].msr)
+    finally:
+        stop_executor(plotter.pool)

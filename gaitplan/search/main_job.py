@@ -258,11 +258,15 @@ def run_speed_sweep(
 
 def _sweep(folder, problem, jobs, order, speeds, executor, progress, plotter):
     """Run the jobs; write each optimum's trajectory as it arrives and have Fig. 5 drawn
-    once the map and its speed's optimum are back. Returns (map, optima in speed order)."""
+    once the map and its speed's optimum are back, Fig. 6 once every speed still running is
+    faster than one found infeasible (:meth:`_Plotter.draw_fig6_ahead`). Returns (map,
+    optima in speed order)."""
     bar = ProgressBar(len(speeds), "optimising", enabled=progress)
     n_optima = 0
     has_map_speed = any(math.isclose(v, MAP_SPEED) for v in speeds)
     fig5: dict[str, object] = {}
+    back: dict[int, Optimum] = {}  # by position in speeds
+    position = {v: i for i, v in enumerate(speeds)}
 
     def tick(n_done: int, _total: int, job, result) -> None:
         nonlocal n_optima
@@ -271,6 +275,7 @@ def _sweep(folder, problem, jobs, order, speeds, executor, progress, plotter):
             note = f"V = {speed_label(job.speed)} m/s" + ("" if result.feasible else " infeasible")
             bar.update(n_optima, note)
             _write_trajectory(folder, result)
+            back[position[job.speed]] = result
             if math.isclose(job.speed, MAP_SPEED):
                 fig5["optimum"] = result
         else:
@@ -279,6 +284,8 @@ def _sweep(folder, problem, jobs, order, speeds, executor, progress, plotter):
         ready = "grid" in fig5 and ("optimum" in fig5 or not has_map_speed)
         if plotter is not None and plotter.fig5 is None and ready:
             plotter.draw_fig5(folder, fig5["grid"], fig5.get("optimum"))
+        if plotter is not None and plotter.fig6_ahead is None:
+            plotter.draw_fig6_ahead(folder, speeds, back)
 
     results = run_jobs(jobs, {"main": problem}, executor, progress=tick)
     optima = [None] * len(speeds)
@@ -317,14 +324,52 @@ class _Plotter:
         self.pool = ProblemPool(1)
         self.pool.submit(_import_matplotlib)  # forks the process now
         self.fig5: Future | None = None
+        #: Fig. 6 drawn ahead: (its future, the positions of the speeds it took as infeasible).
+        self.fig6_ahead: tuple[Future, list[int]] | None = None
 
     def draw_fig5(self, folder: ResultFolder, grid: FeasibilityMap, optimum: Optimum | None):
         path = folder.staging / FIG5
         self.fig5 = self.pool.submit(_plot, "fig5", path, grid, _bare(optimum))
 
+    def draw_fig6_ahead(
+        self, folder: ResultFolder, speeds: Sequence[float], back: dict[int, Optimum]
+    ) -> None:
+        """Draw Fig. 6 before the sweep ends, taking the speeds still running as infeasible,
+        once each of them is faster than a speed found infeasible (the slowest speeds walk,
+        the fastest do not: the last jobs are then the fast infeasible ones, and Fig. 6 no
+        longer waits for them). :meth:`draw_fig6` keeps it when they are infeasible indeed
+        (the figure is then the same), else draws it again."""
+        pending = [i for i in range(len(speeds)) if i not in back]
+        slowest_stop = min((speeds[i] for i, o in back.items() if not o.feasible), default=None)
+        if not pending or slowest_stop is None:
+            return
+        if not all(speeds[i] > slowest_stop for i in pending):
+            return
+        optima = [back.get(i) or _infeasible(speeds[i]) for i in range(len(speeds))]
+        path = folder.staging / FIG6
+        future = self.pool.submit(_plot, "fig6", path, [_bare(o) for o in optima])
+        self.fig6_ahead = (future, pending)
+
     def draw_fig6(self, folder: ResultFolder, optima: Sequence[Optimum]) -> Future:
+        """Fig. 6 of the whole sweep: the one drawn ahead where it took the speeds then
+        running as infeasible rightly, else drawn now (after it, in the one plot process)."""
+        if self.fig6_ahead is not None:
+            future, guessed = self.fig6_ahead
+            if all(_no_gait(optima[i]) for i in guessed):
+                return future
         path = folder.staging / FIG6
         return self.pool.submit(_plot, "fig6", path, [_bare(o) for o in optima])
+
+
+def _no_gait(optimum: Optimum) -> bool:
+    """True where Fig. 6 draws no point: J*, S* and z_c* all NaN (sweep_figure reads those)."""
+    return all(math.isnan(v) for v in (optimum.msr, optimum.step_length, optimum.com_height))
+
+
+def _infeasible(speed: float) -> Optimum:
+    """An infeasible optimum at ``speed`` as Fig. 6 sees one (no gait: NaN S*, z_c* and J*)."""
+    return Optimum(speed=float(speed), feasible=False, step_length=math.nan,
+                   com_height=math.nan, msr=math.nan, binding=(), grid=None)  # fmt: skip
 
 
 def _write_trajectory(folder: ResultFolder, optimum: Optimum) -> None:
