@@ -470,14 +470,20 @@ def exit_program(status: int) -> NoReturn:
     with :func:`os._exit`. Python's own teardown would free the run's millions of
     objects one by one (about half a second after a main job, in ``free``), memory the
     system takes back at once. Where a thread other than the main one is still running
-    (non-daemon), the normal exit runs instead, which waits for it.
+    (non-daemon), the normal exit runs instead, which waits for it; but not for the manager
+    threads of process pools, which the commands have shut down or, interrupted, killed:
+    the normal exit's join of such a thread after its workers were killed can raise in
+    ``concurrent.futures.process._python_exit`` (a traceback after the one-line message)
+    or block for good (CPython 3.11; seen once each in 5 runs of the suite).
     """
     import atexit
     import os
     import threading
+    from concurrent.futures import process
 
+    manager = getattr(process, "_ExecutorManagerThread", ())
     live = [t for t in threading.enumerate() if t is not threading.main_thread()]
-    if any(t.is_alive() and not t.daemon for t in live):
+    if any(t.is_alive() and not t.daemon and not isinstance(t, manager) for t in live):
         sys.exit(status)
     try:
         sys.stdout.flush()
