@@ -503,10 +503,11 @@ class Problem:
     def _run(self, gaits: GaitBatch) -> _Scored:
         """The pipeline on K gaits: pattern constraints, kinematics once, motion constraints.
 
-        Numbers too large for float64 (a drive's viscous friction of 1e300 N m s, say)
-        become inf or NaN without a warning: such a candidate's MSR or limits are then not
-        finite, which makes it infeasible with that reason (docs/model.md, "Non-finite
-        results and option limits"); the gait itself is refused before (its period).
+        Numbers too large for float64 (the currents of a drive whose viscous friction is
+        1e140 N m s, say) become inf or NaN without a warning: such a candidate's MSR or
+        limits are then not finite, which makes it infeasible with that reason
+        (docs/model.md, "Non-finite results and option limits"); the gait itself is refused
+        before (its period).
         """
         with np.errstate(over="ignore", invalid="ignore"):
             return self._run_pipeline(gaits)

@@ -16,7 +16,7 @@ Method:
    GC, found from the pattern alone: no inverse kinematics), a 1-D search
    follows the reach boundary, and the pattern search polishes again.
 
-Which constraints bindWhich constraints bind at the optimum is decided by probing: a constraint (or
+Which constraints bind at the optimum is decided by probing: a constraint (or
 a bound) binds when a small move that would lower J is stopped by it.
 """
 
@@ -375,11 +375,6 @@ class _Reach:
         """
         z = np.minimum(z, self.z_top)
         return np.sqrt(np.interp(z, self.z, self.s_max**2)) - 2e-5
-
-    def project(self, S: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The nearest reachable (S, z_c) along the axes: z_c capped first, then S."""
-        z_p = np.minimum(z, self.z_top)
-        return np.minimum(S, self.s_max_at(z_p)), z_p
 
     def exact_s_max(self, obj: _Objective, z: np.ndarray, bounds: Bounds) -> np.ndarray:
         """S_max at each z_c (<= z_top) to 1e-8 m, by batched root bracketing near the estimate.
