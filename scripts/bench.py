@@ -20,7 +20,10 @@ Paper model (``model="paper"``), the paper's robot, V = 0.8 m/s:
   sample, ``--kinematics reference``); ``speedup_vs_reference``.
 * ``talos_candidate_ms``: Talos under the paper model, batched.
 * ``compile_s``, ``cache_load_s``: the compiled scorer's first call in a fresh
-  process with an empty numba cache (compiling) and with the cache filled;
+  process with an empty cache (compiling: ahead of time where the toolchain allows,
+  gaitplan/kernels/aot.py) and with the cache filled; ``aot``: whether that process
+  loaded the ahead-of-time module; ``jit_cache_load_s``: the first call with numba's
+  JIT instead (``GAITPLAN_AOT=0``), loading numba's disk cache;
   ``numpy_candidate_ms``, ``numpy_single_candidate_ms``: the numpy pipeline.
 
 Physical model (the default), V = 0.5 m/s on Talos:
@@ -241,32 +244,40 @@ def bench_talos(batch: int, repeat: int) -> dict:
 
 
 _FIRST_CALL = (
+    "import sys\n"
     "from gaitplan.scoring import fused\n"
     "from gaitplan.scoring.problem import ModelOptions, Problem\n"
     "Problem(options=ModelOptions(model='paper')).score(0.4, [0.3], [0.7])\n"
-    "print(fused.compile_seconds())\n"
+    "print(fused.compile_seconds(), 'numba' not in sys.modules)\n"
 )
 
 
-def _first_fused_call_s(cache_dir: str | None) -> float:
-    """Seconds of the first fused call in a fresh process (numba's cache in ``cache_dir``)."""
+def _first_fused_call(cache_dir: str | None, aot: bool = True) -> tuple[float, bool]:
+    """Seconds of the first fused call in a fresh process (the kernels' cache in
+    ``cache_dir``, else the default one; ``aot`` False: numba's JIT only), and whether it
+    ran without importing numba (the ahead-of-time module)."""
     import os
 
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
+    if not aot:
+        env["GAITPLAN_AOT"] = "0"
     out = subprocess.run(
         [sys.executable, "-c", _FIRST_CALL], check=True, capture_output=True, text=True, env=env
     ).stdout
-    return float(out.strip().splitlines()[-1])
+    seconds, without_numba = out.strip().splitlines()[-1].split()
+    return float(seconds), without_numba == "True"
 
 
 def bench_fused(batch: int, repeat: int) -> dict:
     """The compiled fused scorer (gaitplan/scoring/fused.py) against the numpy pipeline.
 
-    ``compile_s``: the first fused call of a fresh process with an empty numba cache
+    ``compile_s``: the first fused call of a fresh process with an empty cache
     (compiling the kernel); ``cache_load_s``: the same with the cache filled (what
-    every later process pays); ``numpy_*``: the numpy pipeline on the same candidates.
+    every later process pays), ``aot`` whether it loaded the ahead-of-time module,
+    ``jit_cache_load_s`` the same through numba's JIT; ``numpy_*``: the numpy pipeline
+    on the same candidates.
     """
     from gaitplan import kernels
     from gaitplan.scoring.fused import fused_inputs, numpy_pipeline
@@ -284,11 +295,14 @@ def bench_fused(batch: int, repeat: int) -> dict:
         numpy_batched = _median_ms(lambda: problem.score(V, S, z), repeat, per=batch)
         numpy_single = _median_ms(lambda: problem.score(V, S[:1], z[:1]), repeat)
     with tempfile.TemporaryDirectory() as cache:
-        compile_s = _first_fused_call_s(cache)
+        compile_s, _ = _first_fused_call(cache)
+    cache_load_s, aot = _first_fused_call(None)
     return {
         "fused": True,
         "compile_s": compile_s,
-        "cache_load_s": _first_fused_call_s(None),
+        "cache_load_s": cache_load_s,
+        "aot": aot,
+        "jit_cache_load_s": _first_fused_call(None, aot=False)[0],
         "numpy_candidate_ms": numpy_batched,
         "numpy_single_candidate_ms": numpy_single,
         "fused_vs_numpy_max_rel_msr_diff": float(np.nanmax(np.abs(fast - slow) / slow)),
@@ -475,7 +489,9 @@ def main(argv=None) -> int:
         if out["fused"]:
             print(
                 f"fused kernel: compiled in {out['compile_s']:.1f} s (cache load "
-                f"{out['cache_load_s']:.2f} s); numpy pipeline {out['numpy_candidate_ms']:.3f} ms "
+                f"{out['cache_load_s']:.2f} s{', ahead of time' if out['aot'] else ''}; "
+                f"numba's JIT {out['jit_cache_load_s']:.2f} s); "
+                f"numpy pipeline {out['numpy_candidate_ms']:.3f} ms "
                 f"batched, {out['numpy_single_candidate_ms']:.3f} ms alone"
             )
         print(

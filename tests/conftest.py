@@ -39,11 +39,12 @@ def paper_robot(paper_params) -> Robot:
 def compiled_kernels(tmp_path_factory) -> None:
     """The compiled kernels of gaitplan.kernels, compiled once per session before any test.
 
-    numba compiles a kernel on its first call and caches it on disk (a fresh clone has no
-    cache): every later call, in this process or in one a test starts (a pool's worker, the
-    CLI), loads the cache instead of compiling again. Parallel test processes (pytest-xdist)
-    take a lock around the first call, so that one compiles while the others wait for its
-    cache. Where numba is missing there is nothing to compile.
+    A kernel's first call compiles it (ahead of time into an extension module, and numba's
+    JIT beside it) and caches it on disk (a fresh clone has no cache): every later call, in
+    this process or in one a test starts (a pool's worker, the CLI), loads the cache instead
+    of compiling again. Parallel test processes (pytest-xdist) take a lock around the first
+    call, so that one compiles while the others wait for its cache. Where numba is missing
+    there is nothing to compile.
     """
     import gaitplan.kernels as kernels
 

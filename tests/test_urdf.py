@@ -173,7 +173,7 @@ def test_shipped_paper_urdf_is_what_the_generator_writes():
 def test_loading_and_scoring_the_paper_robot_imports_no_urdf_writer_scipy_or_matplotlib():
     """A fresh interpreter that imports gaitplan and the CLI and loads the paper robot has not
     imported yourdfpy, trimesh, SciPy or matplotlib; scoring a candidate then imports neither
-    the URDF writer nor matplotlib (numba, on the compiled path, brings SciPy itself)."""
+    the URDF writer nor matplotlib (numba's JIT, where it runs, brings SciPy itself)."""
     import subprocess
     import sys
 

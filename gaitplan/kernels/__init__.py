@@ -2,17 +2,24 @@
 
 :func:`available` says whether numba can be imported. Where it cannot, the
 scorer uses the numpy pipeline (same numbers, slower) and says so once with a
-:class:`FastPathWarning`. Kernels are compiled on first use and cached on disk
+:class:`FastPathWarning`. :func:`scorer` gives a kernel's ``score_batch``: the
+kernel is compiled on first use, ahead of time into an extension module that
+later processes load without importing numba (:mod:`gaitplan.kernels.aot`), or,
+where that build fails or ``GAITPLAN_AOT=0``, by numba's JIT with its disk cache
 (``cache=True``, in ``__pycache__`` beside the module, or numba's fallback cache
-folder where that is not writable); ``compile_seconds`` tells how long the first
-compile or cache load took in this process.
+folder where that is not writable). The constants of each kernel's interface are
+in ``paper_layout`` and ``physical_layout``, which do not import numba;
+``gaitplan.scoring.fused.compile_seconds`` tells how long the first compile or
+load took in this process.
 """
 
 from __future__ import annotations
 
 import functools
+import importlib
 import importlib.util
 import warnings
+from collections.abc import Callable
 
 
 class FastPathWarning(UserWarning):
@@ -39,3 +46,25 @@ def note_unavailable() -> None:
             FastPathWarning,
             stacklevel=3,
         )
+
+
+#: The models that have a kernel.
+MODELS = ("paper", "physical")
+
+
+@functools.cache
+def scorer(model: str) -> Callable[..., None]:
+    """``score_batch(*args, out)`` of ``model``'s kernel ("paper" or "physical"; the
+    arguments of :func:`gaitplan.kernels.paper.score_batch` or
+    :func:`gaitplan.kernels.physical.score_batch`): the ahead-of-time compiled loop where
+    it can be had (built on this first call where it is missing), else numba's JIT.
+    Needs numba (:func:`available`)."""
+    from gaitplan.kernels import aot
+
+    if model not in MODELS:
+        raise ValueError(f"no kernel for model {model!r}")
+    layout = importlib.import_module(f"gaitplan.kernels.{model}_layout")
+    score_all = aot.entry(model)
+    if score_all is None:
+        score_all = importlib.import_module(f"gaitplan.kernels.{model}")._score_all
+    return functools.partial(layout.score_batch, score_all)

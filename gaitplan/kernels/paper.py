@@ -37,16 +37,34 @@ import math
 import numba as nb
 import numpy as np
 
-#: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it).
-OK, UNREACHABLE, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4
-#: Order of the constraints in the kernel's outputs.
-GEOMETRY, ZMP, FRICTION, YAW, JOINT_POSITION = 0, 1, 2, 3, 4
-#: Number of constraints in the outputs.
-N_CON = 5
-#: Output columns: worst (5), time (5), energy, status, J, ok (5), margin (5), feasible.
-WORST, TIME, ENERGY, STATUS, MSR, OK_, MARGIN, FEASIBLE, N_OUT = 0, 5, 10, 11, 12, 13, 18, 23, 24
-#: Length of score_batch's params.
-N_PARAMS = 126
+from gaitplan.kernels import paper_layout as layout
+from gaitplan.kernels.paper_layout import (  # noqa: F401 (the kernel's interface)
+    _N_BOUND,
+    _N_BRACKET,
+    _N_SEG,
+    _WORK_FIXED,
+    BRANCH,
+    ENERGY,
+    FEASIBLE,
+    FRICTION,
+    GEOMETRY,
+    INVALID,
+    JOINT_POSITION,
+    MARGIN,
+    MSR,
+    N_CON,
+    N_OUT,
+    N_PARAMS,
+    OK,
+    OK_,
+    OUT_OF_RANGE,
+    STATUS,
+    TIME,
+    UNREACHABLE,
+    WORST,
+    YAW,
+    ZMP,
+)
 
 _RTOL_VSS = 1e-14
 _MAX_ITER_VSS = 100
@@ -59,12 +77,6 @@ _MIN_DSP_TIME = 1e-150
 _MIN_PERIOD = 1e-60
 _T_RTOL = 1e-14
 _MAX_NEWTON = 60
-_N_SEG = 5
-_N_BOUND = 6
-#: Uniform samples of the reach's bracketing grid (GC).
-_N_BRACKET = 24
-#: score_batch's scratch of fixed size (floats): st, sw, soles, offs, res.
-_WORK_FIXED = 34
 
 
 @nb.njit(cache=True, inline="always")
@@ -501,8 +513,7 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen, qlim):
     return total, excess
 
 
-@nb.njit(cache=True)
-def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
+def score_batch(V, S, zc, params, regen, n_samples, gc_only, out) -> None:
     """Score K candidates at speed V into out (K, N_OUT) (columns: module constants).
 
     params (85,): scalars (12) W, C, dsp_ratio, g, eta a and eta b of the pattern,
@@ -520,14 +531,11 @@ def score_batch(V, S, zc, params, regen, n_samples, gc_only, out):
     or the closed form cannot reach; status OK, UNREACHABLE, OUT_OF_RANGE
     (omega T / 2 overflows), INVALID (V, S or z_c not finite and > 0) or BRANCH
     (module docstring). With ``gc_only`` only GC's worst, time and margin are
-    computed.
+    computed. (:func:`_score_all` with the scratch of
+    :func:`gaitplan.kernels.paper_layout.score_batch`; the compiled loop itself allocates
+    nothing and counts no references.)
     """
-    n = n_samples + 2 * (_N_BOUND - 2)
-    nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
-    # The one allocation: numba's reference counting stays out of the loop (_score_all).
-    work = np.zeros(9 * _N_SEG + _N_BOUND + n + 7 * nbk + _WORK_FIXED)
-    iwork = np.zeros(n + nbk, dtype=np.int64)
-    _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork)
+    layout.score_batch(_score_all, V, S, zc, params, regen, n_samples, gc_only, out)
 
 
 @nb.njit(cache=True, inline="always")

@@ -59,32 +59,39 @@ import numba as nb
 import numpy as np
 
 from gaitplan.kernels import paper
-
-#: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it).
-OK, PRUNED, UNREACHABLE, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4, 5
-#: Constraint kinds the kernel computes (index into the worst and time columns).
-(
-    GEOMETRY,
-    WB_GEOMETRY,
-    ZMP,
-    MB_ZMP,
-    FRICTION,
+from gaitplan.kernels import physical_layout as layout
+from gaitplan.kernels.physical_layout import (  # noqa: F401 (the kernel's interface)
+    _WORK_FIXED,
+    BRANCH,
     CONTACT_FRICTION,
-    YAW,
     CONTACT_YAW,
+    CURRENT,
+    ENERGY,
+    FRICTION,
+    GEOMETRY,
+    INVALID,
+    JOINT_EFFORT,
     JOINT_POSITION,
     JOINT_VELOCITY,
-    JOINT_EFFORT,
+    MB_ZMP,
     MOTOR_SPEED,
-    VOLTAGE,
-    CURRENT,
+    MSR,
+    N_JR,
+    N_KIND,
+    N_OUT,
+    OK,
+    OUT_OF_RANGE,
+    PRUNED,
     RMS_CURRENT,
-) = range(15)
-N_KIND = 15
-#: Output columns: worst (N_KIND), time (N_KIND), energy, status, MSR.
-WORST, TIME = 0, N_KIND
-ENERGY, STATUS, MSR = 2 * N_KIND, 2 * N_KIND + 1, 2 * N_KIND + 2
-N_OUT = 2 * N_KIND + 3
+    STATUS,
+    TIME,
+    UNREACHABLE,
+    VOLTAGE,
+    WB_GEOMETRY,
+    WORST,
+    YAW,
+    ZMP,
+)
 
 #: Indices of the scalars (``scal``).
 (
@@ -146,9 +153,6 @@ _N_BRACKET = paper._N_BRACKET
 
 _N_SEG = paper._N_SEG
 _N_BOUND = paper._N_BOUND
-#: Scratch of score_batch of fixed size (floats): its arrays but tab, bnd, ts, sts, tg, fgg,
-#: i_prev, isq and jr, whose sizes depend on the sample counts and the number of joints.
-_WORK_FIXED = 608
 
 
 # The paper kernel's helpers are inline="always" (numba inlines their IR at every call
@@ -905,8 +909,7 @@ def _dynamics(
 #: (braking), 1 / K_t, and 1 / limit of the velocity, effort, motor speed, voltage and
 #: peak current limits (0 where a joint has none: its utilisation reads 0, below any
 #: joint's with the limit, of which the fused path requires one).
-R_MOTOR, R_BRAKE, R_KT, R_VEL, R_EFFORT, R_OMEGA, R_U, R_IPEAK = range(8)
-N_JR = 8
+R_MOTOR, R_BRAKE, R_KT, R_VEL, R_EFFORT, R_OMEGA, R_U, R_IPEAK = range(N_JR)
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -1002,20 +1005,11 @@ def score_batch(*args) -> None:
     times of kinds that need the motion, energy and MSR are NaN without motion; status
     OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails),
     OUT_OF_RANGE or INVALID (the numpy path handles those). With ``gc_only`` only GC.
-    (The arguments of :func:`_score_all` but its scratch, which this allocates: the
-    compiled loop itself allocates nothing and counts no references.)
+    (:func:`_score_all` with the scratch of
+    :func:`gaitplan.kernels.physical_layout.score_batch`: the compiled loop itself
+    allocates nothing and counts no references.)
     """
-    n_samples, jp = args[_ARG_N_SAMPLES], args[_ARG_JP]
-    n = n_samples + 2 * (_N_BOUND - 2)
-    nbk = _N_BRACKET + 2 * (_N_BOUND - 2)
-    nj = jp.shape[1]
-    work = np.zeros(_WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * nj)
-    iwork = np.zeros(n + nbk, dtype=np.int64)
-    _score_all(*args, work, iwork)
-
-
-#: Positions of n_samples and jp among score_batch's arguments.
-_ARG_JP, _ARG_N_SAMPLES = 14, 18
+    layout.score_batch(_score_all, *args)
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)

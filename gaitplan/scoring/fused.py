@@ -16,7 +16,9 @@ Otherwise, or inside :func:`numpy_pipeline`, it runs the numpy pipeline,
 which stays the reference (tests/test_fused.py and tests/test_fused_physical.py
 check the kernels against it and against the per-sample Pinocchio path). Where
 numba is missing the numpy pipeline runs and a
-:class:`~gaitplan.kernels.FastPathWarning` says so once.
+:class:`~gaitplan.kernels.FastPathWarning` says so once. A kernel runs compiled
+ahead of time where it can (:mod:`gaitplan.kernels.aot`: no numba import), else
+through numba's JIT (:func:`gaitplan.kernels.scorer`).
 """
 
 from __future__ import annotations
@@ -48,9 +50,7 @@ FUSED_CONSTRAINTS = ("geometry", "zmp", "friction", "yaw", "joint_position")
 _state: dict = {
     "enabled": True,
     "compile_s": None,
-    "kernel": None,
     "physical_compile_s": None,
-    "physical_kernel": None,
 }
 #: Packed inputs per problem (kept beside it, not in it: a problem pickles as before).
 _INPUTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -174,12 +174,13 @@ def _pack(problem: Problem) -> FusedInputs | PhysicalInputs | None:
 COMPILE_NOTICE_S = 10.0
 
 
-def _call(kernel, key: str, model: str, args: tuple, out: np.ndarray) -> None:
-    """``kernel.score_batch(*args, out)``; the first call of the process is timed into
-    ``_state[key]`` and, when it takes longer than :data:`COMPILE_NOTICE_S` (compiling: no
-    disk cache yet, or a stale one), says so once on stderr instead of hanging silently."""
+def _call(key: str, model: str, args: tuple, out: np.ndarray) -> None:
+    """``kernels.scorer(model)(*args, out)``; the first call of the process (which finds
+    the compiled kernel: loads it, or builds it where there is none yet or a stale one) is
+    timed into ``_state[key]`` and, when it takes longer than :data:`COMPILE_NOTICE_S`
+    (compiling), says so once on stderr instead of hanging silently."""
     if _state[key] is not None:
-        kernel.score_batch(*args, out)
+        kernels.scorer(model)(*args, out)
         return
 
     def notice() -> None:
@@ -194,20 +195,18 @@ def _call(kernel, key: str, model: str, args: tuple, out: np.ndarray) -> None:
     t0 = time.perf_counter()
     timer.start()
     try:
-        kernel.score_batch(*args, out)
+        kernels.scorer(model)(*args, out)
     finally:
         timer.cancel()
     _state[key] = time.perf_counter() - t0
 
 
 def _kernel():
-    """The kernel module (imported on first use: it imports numba)."""
-    module = _state.get("kernel")
-    if module is None:
-        from gaitplan.kernels import paper as module
+    """The paper kernel's interface: its constants (numba is imported only where the
+    kernel runs through numba's JIT, by :func:`gaitplan.kernels.scorer`)."""
+    from gaitplan.kernels import paper_layout
 
-        _state["kernel"] = module
-    return module
+    return paper_layout
 
 
 def _one_signature(x: np.ndarray) -> np.ndarray:
@@ -243,7 +242,7 @@ def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     S, z = cands
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only)
-    _call(kernel, "compile_s", "paper", args, out)
+    _call("compile_s", "paper", args, out)
     if (out[:, kernel.STATUS] >= kernel.OUT_OF_RANGE).any():  # the numpy path raises
         return None
     return out
@@ -380,13 +379,10 @@ def _kinds() -> dict[type, str]:
 
 
 def _physical_kernel():
-    """The physical kernel module (imported on first use: it imports numba)."""
-    module = _state.get("physical_kernel")
-    if module is None:
-        from gaitplan.kernels import physical as module
+    """The physical kernel's interface: its constants (see :func:`_kernel`)."""
+    from gaitplan.kernels import physical_layout
 
-        _state["physical_kernel"] = module
-    return module
+    return physical_layout
 
 
 def _kind_numbers() -> dict[str, int]:
@@ -593,7 +589,7 @@ def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndar
     S, z = cands
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, *inputs.arrays, inputs.regeneration, inputs.n_samples, gc_only)
-    _call(kernel, "physical_compile_s", "physical", args, out)
+    _call("physical_compile_s", "physical", args, out)
     if (out[:, kernel.STATUS] >= kernel.OUT_OF_RANGE).any():  # the numpy path raises
         return None
     return out

@@ -1,0 +1,274 @@
+"""The kernels compiled ahead of time: extension modules that load without numba.
+
+Numba's JIT costs every process about a second before its first score: importing
+numba, then loading the kernel from its disk cache (numba's lowering registries,
+and SciPy, which numba imports to find a BLAS). The main job pays it serially
+before its pool forks. So the first use of a kernel also builds it ahead of time
+(``numba.pycc``, into an extension module of its own) and later processes load
+that module in milliseconds, never importing numba.
+
+* The module exports the kernel's loop (``_score_all``, called through numba's
+  dispatcher, so with the kernel's own compile options) for the one signature the
+  scorer uses. Its arguments are checked here (dtype, rank, C order) before each
+  call: a compiled signature reinterprets what it is given.
+* It is cached beside numba's cache (``NUMBA_CACHE_DIR``, else the package's
+  ``__pycache__`` where writable, else the user's cache folder), in a folder named
+  by a digest of the kernel's sources and the numba, llvmlite, NumPy and Python
+  versions; a build goes to a temporary file renamed into place, so concurrent
+  processes never load a partial one. It is compiled for a generic CPU of the
+  platform, so a cache shared by a cluster's machines serves them all.
+* Where the build fails (no C compiler, numba without ``pycc``), the reason is
+  written in that folder, said once in a :class:`AheadOfTimeWarning`, and the
+  scorer uses numba's JIT, as it does with ``GAITPLAN_AOT=0``.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib.machinery
+import importlib.metadata
+import importlib.util
+import os
+import platform
+import shutil
+import sys
+import sysconfig
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+#: Set to "0" to use numba's JIT only (no ahead-of-time build or load).
+ENV = "GAITPLAN_AOT"
+
+_F, _B, _I = np.dtype(np.float64), np.dtype(np.bool_), np.dtype(np.int64)
+#: Each kernel's ``_score_all`` arguments: (name, dtype, rank; 0 a scalar).
+SIGNATURES: dict[str, tuple[tuple[str, np.dtype, int], ...]] = {
+    "paper": (
+        ("V", _F, 0),
+        ("S", _F, 1),
+        ("zc", _F, 1),
+        ("params", _F, 1),
+        ("regen", _B, 0),
+        ("n_samples", _I, 0),
+        ("gc_only", _B, 0),
+        ("out", _F, 2),
+        ("work", _F, 1),
+        ("iwork", _I, 1),
+    ),
+    "physical": (
+        ("V", _F, 0),
+        ("S", _F, 1),
+        ("zc", _F, 1),
+        ("scal", _F, 1),
+        ("legf", _F, 2),
+        ("pos", _F, 3),
+        ("rot", _F, 4),
+        ("rot_eye", _B, 2),
+        ("axes", _F, 3),
+        ("ax_k", _I, 2),
+        ("lcom", _F, 3),
+        ("lmass", _F, 2),
+        ("linertia", _F, 4),
+        ("cols", _I, 2),
+        ("jp", _F, 2),
+        ("need", _B, 1),
+        ("gc_kind", _I, 0),
+        ("regen", _B, 0),
+        ("n_samples", _I, 0),
+        ("gc_only", _B, 0),
+        ("out", _F, 2),
+        ("work", _F, 1),
+        ("iwork", _I, 1),
+    ),
+}
+#: The source files each kernel's compiled code depends on (in gaitplan/kernels).
+_SOURCES = {
+    "paper": ("paper.py", "paper_layout.py", "aot.py"),
+    "physical": ("physical.py", "physical_layout.py", "paper.py", "paper_layout.py", "aot.py"),
+}
+_HERE = Path(__file__).resolve().parent
+
+
+class AheadOfTimeWarning(UserWarning):
+    """The ahead-of-time build failed; the kernel runs through numba's JIT (slower start)."""
+
+
+def enabled() -> bool:
+    """False where ``GAITPLAN_AOT=0`` asks for numba's JIT only."""
+    return os.environ.get(ENV, "1").strip() != "0"
+
+
+def module_name(model: str) -> str:
+    """The extension module's name (its init function's) for ``model``'s kernel."""
+    return f"_gaitplan_{model}_kernel"
+
+
+def digest(model: str) -> str:
+    """SHA-256 of what the compiled module depends on: its sources and the toolchain."""
+    h = hashlib.sha256()
+    for name in _SOURCES[model]:
+        h.update(name.encode() + b"\0" + (_HERE / name).read_bytes() + b"\0")
+    for dist in ("numba", "llvmlite"):
+        h.update(importlib.metadata.version(dist).encode() + b"\0")
+    parts = (np.__version__, sys.version, platform.machine(), sysconfig.get_platform())
+    h.update("\0".join(map(str, parts)).encode())
+    return h.hexdigest()
+
+
+def cache_root() -> Path:
+    """Where the compiled modules live (module docstring)."""
+    env = os.environ.get("NUMBA_CACHE_DIR")
+    if env:
+        return Path(env) / "gaitplan-aot"
+    in_tree = _HERE / "__pycache__"
+    try:
+        in_tree.mkdir(exist_ok=True)
+        if os.access(in_tree, os.W_OK):
+            return in_tree / "aot"
+    except OSError:
+        pass
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "gaitplan" / "aot"
+
+
+def module_path(model: str) -> Path:
+    """The compiled module's file for the current sources and toolchain."""
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    return cache_root() / f"{model}-{digest(model)[:24]}" / f"{module_name(model)}{suffix}"
+
+
+@functools.cache
+def entry(model: str):
+    """``model``'s ``_score_all`` from its compiled module, argument-checked; built first
+    where it is missing. None where it cannot be had (the caller uses numba's JIT)."""
+    if not enabled():
+        return None
+    try:
+        path = module_path(model)
+    except (OSError, importlib.metadata.PackageNotFoundError):
+        return None
+    failed = path.parent / "failed.txt"
+    if not path.exists():
+        if failed.exists():
+            return None
+        reason = build(model, path)
+        if reason is not None:
+            _record_failure(failed, reason)
+            warnings.warn(
+                f"gaitplan: the {model} kernel's ahead-of-time build failed ({reason}); "
+                "numba's JIT runs it (about a second more at each start)",
+                AheadOfTimeWarning,
+                stacklevel=2,
+            )
+            return None
+    try:
+        module = _load(model, path)
+    except (ImportError, OSError) as exc:
+        warnings.warn(
+            f"gaitplan: cannot load {path} ({exc}); numba's JIT runs the {model} kernel",
+            AheadOfTimeWarning,
+            stacklevel=2,
+        )
+        return None
+    return _checked(model, module.score_all)
+
+
+def _load(model: str, path: Path):
+    loader = importlib.machinery.ExtensionFileLoader(module_name(model), str(path))
+    spec = importlib.util.spec_from_file_location(module_name(model), path, loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+def _checked(model: str, fn):
+    """``fn`` behind a check of its arguments against :data:`SIGNATURES` (a compiled
+    signature reads any array of the right item size as its own type and layout)."""
+    spec = tuple((name, dtype, rank) for name, dtype, rank in SIGNATURES[model] if rank)
+    where = tuple(i for i, (_, _, rank) in enumerate(SIGNATURES[model]) if rank)
+    n_args = len(SIGNATURES[model])
+
+    def score_all(*args):
+        if len(args) != n_args:
+            raise TypeError(f"{model} kernel: {len(args)} arguments, expected {n_args}")
+        for i, (name, dtype, rank) in zip(where, spec, strict=True):
+            a = args[i]
+            if not (
+                type(a) is np.ndarray
+                and a.dtype == dtype
+                and a.ndim == rank
+                and a.flags.c_contiguous
+                and a.flags.writeable
+            ):
+                raise TypeError(
+                    f"{model} kernel: argument {name} must be a writeable C-ordered "
+                    f"{dtype} array of rank {rank}"
+                )
+        fn(*args)
+
+    return score_all
+
+
+def _numba_signature(model: str) -> str:
+    kinds = {_F: "f8", _B: "b1", _I: "i8"}
+    args = []
+    for _, dtype, rank in SIGNATURES[model]:
+        dims = "" if rank == 0 else "[" + ", ".join([":"] * (rank - 1) + ["::1"]) + "]"
+        args.append(kinds[dtype] + dims)
+    return f"void({', '.join(args)})"
+
+
+def build(model: str, path: Path) -> str | None:
+    """Compile ``model``'s kernel into the extension module ``path``; None on success,
+    else the reason it failed (nothing is then left at ``path``)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=path.parent))
+    before = tempfile.tempdir
+    try:
+        tempfile.tempdir = str(tmp)  # pycc's own scratch too, removed below whatever happens
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # pycc's pending deprecation
+            from numba.pycc import CC
+
+            kernel = importlib.import_module(f"gaitplan.kernels.{model}")
+            names = ", ".join(name for name, _, _ in SIGNATURES[model])
+            namespace = {"_score_all": kernel._score_all}
+            # The exported function calls the dispatcher, which compiles _score_all with its
+            # own options (no reference counting, numpy's error model).
+            exec(f"def score_all({names}):\n    _score_all({names})\n", namespace)
+            cc = CC(module_name(model))
+            cc.output_dir = str(tmp)
+            cc.verbose = False
+            cc.export("score_all", _numba_signature(model))(namespace["score_all"])
+            cc.compile()
+        built = tmp / path.name
+        if not built.exists():
+            return f"pycc wrote no {path.name}"
+        os.replace(built, path)
+    except Exception as exc:  # any failure of the build means the JIT runs instead
+        return f"{type(exc).__name__}: {exc}".strip()[:300]
+    finally:
+        tempfile.tempdir = before
+        shutil.rmtree(tmp, ignore_errors=True)
+    _prune(model, keep=path.parent)
+    return None
+
+
+def _record_failure(failed: Path, reason: str) -> None:
+    try:
+        failed.parent.mkdir(parents=True, exist_ok=True)
+        tmp = failed.with_name(f".failed-{os.getpid()}")
+        tmp.write_text(reason + "\n")
+        os.replace(tmp, failed)
+    except OSError:
+        pass
+
+
+def _prune(model: str, keep: Path) -> None:
+    """Remove the folders of this kernel's earlier builds (other digests)."""
+    for old in keep.parent.glob(f"{model}-*"):
+        if old != keep and old.is_dir():
+            shutil.rmtree(old, ignore_errors=True)

@@ -1,0 +1,196 @@
+"""The kernels compiled ahead of time (gaitplan/kernels/aot.py) against numba's JIT.
+
+The session's fixture (conftest.py) has built both modules where the toolchain allows;
+these tests then load them. A build failure is simulated where the toolchain is taken
+away, and its fallback checked.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from gaitplan import kernels
+from gaitplan.kernels import aot, paper_layout, physical_layout
+from gaitplan.robot.biped import Robot
+from gaitplan.scoring import fused
+from gaitplan.scoring.problem import ModelOptions, Problem
+from gaitplan.search.optimizer import default_bounds
+
+pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
+
+
+@pytest.fixture(scope="module")
+def problems() -> dict[str, Problem]:
+    from gaitplan.robot.descriptions import robot_description
+    from gaitplan.robot.urdf import paper_biped_urdf
+
+    return {
+        "paper/paper": Problem(options=ModelOptions(model="paper")),
+        "paper/physical": Problem(),
+        "anthropometric/physical": Problem(Robot.from_urdf(paper_biped_urdf(anthropometric=True))),
+        "talos/physical": robot_description("talos").problem(),
+    }
+
+
+def _built(model: str):
+    entry = aot.entry(model)
+    if entry is None:
+        pytest.skip(f"no ahead-of-time {model} kernel here (toolchain): the JIT runs it")
+    return entry
+
+
+def _args(problem: Problem, speed: float, k: int, seed: int):
+    """The kernel's arguments for k candidates over the search box (some pruned by GC,
+    some with a motion), and its model."""
+    bounds = default_bounds(problem)
+    rng = np.random.default_rng(seed)
+    S = rng.uniform(*bounds.step_length, k)
+    bottom, top = problem.com_height_range()
+    z = rng.uniform(max(bounds.com_height[0], bottom), top + 0.05, k)  # some beyond reach
+    inputs = fused.fused_inputs(problem)
+    if isinstance(inputs, fused.PhysicalInputs):
+        rest = (*inputs.arrays, inputs.regeneration, inputs.n_samples, False)
+        return "physical", (speed, S, z, *rest)
+    return "paper", (speed, S, z, inputs.params, inputs.regeneration, inputs.n_samples, False)
+
+
+def _layout(model: str):
+    return physical_layout if model == "physical" else paper_layout
+
+
+@pytest.mark.parametrize("name", ["paper/paper", "paper/physical", "anthropometric/physical",
+                                  "talos/physical"])  # fmt: skip
+def test_the_compiled_module_gives_the_jits_output_bit_for_bit(problems, name):
+    """Every output column (worst values and times of every constraint, energy, status, MSR)
+    of the ahead-of-time module equals numba's JIT of the same kernel exactly, over a
+    seeded sample with candidates both pruned and with a motion."""
+    import importlib
+
+    model, args = _args(problems[name], 0.5, 24, seed=len(name))
+    layout = _layout(model)
+    jit = importlib.import_module(f"gaitplan.kernels.{model}")._score_all
+    a = np.full((24, layout.N_OUT), -7.0)
+    b = np.full((24, layout.N_OUT), -7.0)
+    layout.score_batch(_built(model), *args, a)
+    layout.score_batch(jit, *args, b)
+    if model == "paper":  # GC fails on some, holds on others
+        reached = a[:, layout.OK_ + layout.GEOMETRY] == 1.0
+    else:  # pruned by GC, or with a motion
+        reached = a[:, layout.STATUS] == layout.OK
+    assert reached.any() and not reached.all()
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize(
+    ("position", "bad"),
+    [
+        (1, np.arange(3, dtype=np.int64)),  # S: int64, the item size of float64
+        (1, np.linspace(0.2, 0.4, 6)[::2]),  # S: strided
+        (3, np.zeros((2, 3))),  # params: rank 2
+        (1, [0.2, 0.3, 0.4]),  # S: a list
+    ],
+)
+def test_an_argument_of_another_type_is_refused_before_the_kernel_runs(problems, position, bad):
+    """A compiled signature would read any buffer of the right item size as its own: the
+    module's entry refuses it, naming the argument, and writes nothing into out."""
+    _, args = _args(problems["paper/paper"], 0.5, 3, seed=1)
+    args = list(args)
+    args[position] = bad
+    out = np.full((3, paper_layout.N_OUT), -7.0)
+    name = aot.SIGNATURES["paper"][position][0]
+    with pytest.raises(TypeError, match=rf"argument {name} must be"):
+        paper_layout.score_batch(_built("paper"), *args, out)
+    assert (out == -7.0).all()
+
+
+@pytest.fixture()
+def fresh_cache(tmp_path, monkeypatch):
+    """An empty cache (NUMBA_CACHE_DIR) and no entry looked up yet in this process."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    aot.entry.cache_clear()
+    kernels.scorer.cache_clear()
+    yield tmp_path / "gaitplan-aot"
+    aot.entry.cache_clear()
+    kernels.scorer.cache_clear()
+
+
+def test_a_failed_build_falls_back_to_the_jit_says_why_once_and_is_not_retried(
+    problems, fresh_cache, monkeypatch
+):
+    """Without numba's pycc (a numba that dropped it) the build fails: one
+    AheadOfTimeWarning with the reason, the reason kept beside where the module would be,
+    nothing else left there; a later process (the entry looked
+    up again) does not try again and says nothing, and scores through the JIT."""
+    import importlib
+
+    jit = importlib.import_module("gaitplan.kernels.physical")._score_all
+    monkeypatch.setitem(sys.modules, "numba.pycc", None)  # import numba.pycc fails
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert aot.entry("physical") is None
+    notes = [w for w in caught if issubclass(w.category, aot.AheadOfTimeWarning)]
+    assert len(notes) == 1 and "numba.pycc" in str(notes[0].message)
+    folder = aot.module_path("physical").parent
+    assert sorted(p.name for p in folder.iterdir()) == ["failed.txt"]
+    assert "numba.pycc" in (folder / "failed.txt").read_text()
+    aot.entry.cache_clear()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert aot.entry("physical") is None
+        assert kernels.scorer("physical").args == (jit,)
+        scores = problems["paper/physical"].score(0.4, [0.2, 0.3], [0.8, 0.8])
+    assert [w for w in caught if issubclass(w.category, aot.AheadOfTimeWarning)] == []
+    assert np.isfinite(scores.msr).all()
+
+
+def test_gaitplan_aot_0_runs_the_jit(fresh_cache, monkeypatch):
+    """GAITPLAN_AOT=0: no build, nothing written to the cache, the JIT's dispatcher runs."""
+    import importlib
+
+    monkeypatch.setenv(aot.ENV, "0")
+    assert aot.entry("paper") is None
+    score = kernels.scorer("paper")
+    assert score.args == (importlib.import_module("gaitplan.kernels.paper")._score_all,)
+    assert not fresh_cache.exists()
+
+
+def test_the_module_path_follows_the_sources(tmp_path, monkeypatch):
+    """An edit of any source the kernel depends on names another module (a stale build is
+    never loaded); the other model's path, which does not depend on it, stays."""
+    import shutil
+
+    copy = tmp_path / "kernels"
+    shutil.copytree(aot._HERE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(aot, "_HERE", copy)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    before = {m: aot.module_path(m) for m in ("paper", "physical")}
+    (copy / "physical.py").write_text((copy / "physical.py").read_text() + "\n# edit\n")
+    assert aot.module_path("physical") != before["physical"]
+    assert aot.module_path("paper") == before["paper"]
+    (copy / "paper_layout.py").write_text((copy / "paper_layout.py").read_text() + "#\n")
+    assert aot.module_path("paper") != before["paper"]
+
+
+def test_a_process_that_scores_through_the_module_never_imports_numba_or_scipy():
+    """The point of the build: a fresh process scoring both models loads the modules and
+    imports neither numba nor SciPy (numba's JIT imports SciPy to find a BLAS)."""
+    for model in ("paper", "physical"):
+        _built(model)
+    code = (
+        "import sys\n"
+        "from gaitplan.scoring.problem import ModelOptions, Problem\n"
+        "for m in ('paper', 'physical'):\n"
+        "    Problem(options=ModelOptions(model=m)).score(0.4, [0.2], [0.8])\n"
+        "print(' '.join(m for m in ('numba', 'scipy', 'llvmlite') if m in sys.modules))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != aot.ENV}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
+    )
+    assert out.stdout.strip() == "", out.stdout
