@@ -111,11 +111,13 @@ def test_an_argument_of_another_type_is_refused_before_the_kernel_runs(problems,
 
 @pytest.fixture()
 def fresh_cache(tmp_path, monkeypatch):
-    """An empty cache (NUMBA_CACHE_DIR) and no entry looked up yet in this process."""
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    """An empty cache folder for the compiled modules (numba's own cache untouched) and no
+    entry looked up yet in this process."""
+    root = tmp_path / "aot"
+    monkeypatch.setattr(aot, "cache_root", lambda: root)
     aot.entry.cache_clear()
     kernels.scorer.cache_clear()
-    yield tmp_path / "gaitplan-aot"
+    yield root
     aot.entry.cache_clear()
     kernels.scorer.cache_clear()
 
