@@ -187,25 +187,27 @@ def _load(model: str, path: Path):
 def _checked(model: str, fn):
     """``fn`` behind a check of its arguments against :data:`SIGNATURES` (a compiled
     signature reads any array of the right item size as its own type and layout)."""
-    spec = tuple((name, dtype, rank) for name, dtype, rank in SIGNATURES[model] if rank)
-    where = tuple(i for i, (_, _, rank) in enumerate(SIGNATURES[model]) if rank)
+    arrays = tuple(
+        (i, name, dtype, rank) for i, (name, dtype, rank) in enumerate(SIGNATURES[model]) if rank
+    )
     n_args = len(SIGNATURES[model])
+    ndarray = np.ndarray
 
     def score_all(*args):
         if len(args) != n_args:
             raise TypeError(f"{model} kernel: {len(args)} arguments, expected {n_args}")
-        for i, (name, dtype, rank) in zip(where, spec, strict=True):
+        for i, name, dtype, rank in arrays:
             a = args[i]
+            # flags.carray: C-ordered, aligned and writeable
             if not (
-                type(a) is np.ndarray
-                and a.dtype == dtype
+                type(a) is ndarray
+                and (a.dtype is dtype or a.dtype == dtype)
                 and a.ndim == rank
-                and a.flags.c_contiguous
-                and a.flags.writeable
+                and a.flags.carray
             ):
                 raise TypeError(
-                    f"{model} kernel: argument {name} must be a writeable C-ordered "
-                    f"{dtype} array of rank {rank}"
+                    f"{model} kernel: argument {name} must be a writeable, aligned, "
+                    f"C-ordered {dtype} array of rank {rank}"
                 )
         fn(*args)
 
