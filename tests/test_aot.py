@@ -151,6 +151,36 @@ def test_a_failed_build_falls_back_to_the_jit_says_why_once_and_is_not_retried(
     assert np.isfinite(scores.msr).all()
 
 
+def test_a_cache_folder_that_cannot_be_written_falls_back_to_the_jit(
+    problems, tmp_path, monkeypatch
+):
+    """A cache folder that cannot be made (here below a regular file: a read-only cache is
+    the same error, which root is exempt from) is a failed build like any other: one
+    warning naming the folder, the JIT scores, no exception."""
+    import importlib
+
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("")
+    monkeypatch.setattr(aot, "cache_root", lambda: blocker / "aot")
+    aot.entry.cache_clear()
+    kernels.scorer.cache_clear()
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            scores = problems["paper/paper"].score(0.4, [0.2, 0.3], [0.7, 0.7])
+            assert kernels.scorer("paper").args == (
+                importlib.import_module("gaitplan.kernels.paper")._score_all,
+            )
+    finally:
+        aot.entry.cache_clear()
+        kernels.scorer.cache_clear()
+    notes = [str(w.message) for w in caught if issubclass(w.category, aot.AheadOfTimeWarning)]
+    assert len(notes) == 1 and "cannot write the cache folder" in notes[0]
+    assert str(blocker) in notes[0]
+    assert np.isfinite(scores.msr).all()
+    assert blocker.read_text() == ""
+
+
 def test_gaitplan_aot_0_runs_the_jit(fresh_cache, monkeypatch):
     """GAITPLAN_AOT=0: no build, nothing written to the cache, the JIT's dispatcher runs."""
     import importlib

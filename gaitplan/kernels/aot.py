@@ -35,6 +35,7 @@ import shutil
 import sys
 import sysconfig
 import tempfile
+import threading
 import warnings
 from pathlib import Path
 
@@ -90,6 +91,7 @@ _SOURCES = {
     "physical": ("physical.py", "physical_layout.py", "paper.py", "paper_layout.py", "aot.py"),
 }
 _HERE = Path(__file__).resolve().parent
+_BUILDING = threading.Lock()
 
 
 class AheadOfTimeWarning(UserWarning):
@@ -225,9 +227,20 @@ def _numba_signature(model: str) -> str:
 
 def build(model: str, path: Path) -> str | None:
     """Compile ``model``'s kernel into the extension module ``path``; None on success,
-    else the reason it failed (nothing is then left at ``path``)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=path.parent))
+    else the reason it failed (nothing is then left at ``path``). One build at a time in a
+    process (pycc's scratch is found through ``tempfile.tempdir``, which this sets)."""
+    with _BUILDING:
+        if path.exists():  # built by another thread meanwhile
+            return None
+        return _build(model, path)
+
+
+def _build(model: str, path: Path) -> str | None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=path.parent))
+    except OSError as exc:
+        return f"cannot write the cache folder {path.parent} ({exc.strerror or exc})"
     before = tempfile.tempdir
     try:
         tempfile.tempdir = str(tmp)  # pycc's own scratch too, removed below whatever happens
