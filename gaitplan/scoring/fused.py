@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 import gaitplan.kernels as kernels
+from gaitplan.kernels import paper_layout, physical_layout
 from gaitplan.robot.kinematics import closed_form_leg
 
 if TYPE_CHECKING:
@@ -201,14 +202,6 @@ def _call(key: str, model: str, args: tuple, out: np.ndarray) -> None:
     _state[key] = time.perf_counter() - t0
 
 
-def _kernel():
-    """The paper kernel's interface: its constants (numba is imported only where the
-    kernel runs through numba's JIT, by :func:`gaitplan.kernels.scorer`)."""
-    from gaitplan.kernels import paper_layout
-
-    return paper_layout
-
-
 def _one_signature(x: np.ndarray) -> np.ndarray:
     """``x`` (float) contiguous and writeable, so that a kernel compiles (and caches) one
     signature: a strided slice or a read-only view (``np.broadcast_to``) would each be
@@ -235,7 +228,7 @@ def _candidates(speed, S, z) -> tuple[np.ndarray, np.ndarray] | None:
 def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     """The kernel's output (K, N_OUT), or None where the numpy path must run instead (it
     validates the candidates and raises the errors for bad ones)."""
-    kernel = _kernel()
+    kernel = paper_layout
     cands = _candidates(speed, S, z)
     if cands is None:
         return None
@@ -262,7 +255,7 @@ def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
         return None
     from gaitplan.scoring.results import Scores
 
-    kr = _kernel()
+    kr = paper_layout
     names = inputs.names
     cols = out.T  # (N_OUT, K): a constraint's values are a row (one view each)
     nc = len(names)
@@ -291,11 +284,11 @@ def fused_reach_margin(problem: Problem, speed, S, z) -> np.ndarray | None:
         if out is None:
             return None
         gc = inputs.gc
-        return (gc.limit - out[:, _physical_kernel().WORST + gc.kind]) / gc.scale
+        return (gc.limit - out[:, physical_layout.WORST + gc.kind]) / gc.scale
     out = _run(inputs, speed, S, z, True)
     if out is None:
         return None
-    return out[:, _kernel().MARGIN]
+    return out[:, paper_layout.MARGIN]
 
 
 # -- the physical model ----------------------------------------------------------------
@@ -378,35 +371,6 @@ def _kinds() -> dict[type, str]:
     }
 
 
-def _physical_kernel():
-    """The physical kernel's interface: its constants (see :func:`_kernel`)."""
-    from gaitplan.kernels import physical_layout
-
-    return physical_layout
-
-
-def _kind_numbers() -> dict[str, int]:
-    """The kernel's kind numbers by name, without importing the kernel (nor numba)."""
-    names = (
-        "GEOMETRY",
-        "WB_GEOMETRY",
-        "ZMP",
-        "MB_ZMP",
-        "FRICTION",
-        "CONTACT_FRICTION",
-        "YAW",
-        "CONTACT_YAW",
-        "JOINT_POSITION",
-        "JOINT_VELOCITY",
-        "JOINT_EFFORT",
-        "MOTOR_SPEED",
-        "VOLTAGE",
-        "CURRENT",
-        "RMS_CURRENT",
-    )
-    return {n: i for i, n in enumerate(names)}
-
-
 def _limit_bounds(problem: Problem, kind: str) -> np.ndarray | None:
     """The per-joint bounds a limit constraint compares with (None for the other kinds)."""
     lim, drive = problem.joint_limits, problem.drive
@@ -443,7 +407,6 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
         return None
     if any(knee_branch(robot, name) < 0 for name in ("left", "right")):
         return None  # the kernel solves the knee-forward branch only
-    numbers = _kind_numbers()
     kinds = _kinds()
     judged, gcs = [], []
     for con in problem.constraints:
@@ -458,7 +421,7 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
             return None  # no joint has this limit: the numpy path says what it makes of it
         j = _Judged(
             con.name,
-            numbers[kind],
+            getattr(physical_layout, kind),
             con.limit_for(problem),
             con.scale(problem),
             con.needs == "motion",
@@ -550,7 +513,7 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
         ],
         dtype=float,
     )
-    need = np.zeros(len(numbers), dtype=bool)
+    need = np.zeros(physical_layout.N_KIND, dtype=bool)
     for j in judged:
         need[j.kind] = True
     arrays = (
@@ -582,7 +545,7 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
 
 def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     """The physical kernel's output (K, N_OUT), or None where the numpy path must run."""
-    kernel = _physical_kernel()
+    kernel = physical_layout
     cands = _candidates(speed, S, z)
     if cands is None:
         return None
@@ -602,7 +565,7 @@ def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> S
     out = _run_physical(inputs, speed, S, z, False)
     if out is None:
         return None
-    kr = _physical_kernel()
+    kr = physical_layout
     status = out[:, kr.STATUS]
     motion = status == kr.OK
     failed = status == kr.UNREACHABLE  # the legs reach (GC holds) but the placement fails
