@@ -55,9 +55,9 @@ MODELS = ("paper", "physical")
 @functools.cache
 def scorer(model: str) -> Callable[..., None]:
     """``score_batch(*args, out)`` of ``model``'s kernel ("paper" or "physical"; the
-    arguments of :func:`gaitplan.kernels.paper.score_batch` or
-    :func:`gaitplan.kernels.physical.score_batch`): the ahead-of-time compiled loop where
-    it can be had (built on this first call where it is missing), else numba's JIT.
+    arguments of :func:`gaitplan.kernels.paper_layout.score_batch` or
+    :func:`gaitplan.kernels.physical_layout.score_batch`): the ahead-of-time compiled loop
+    where it can be had (built on this first call where it is missing), else numba's JIT.
     Needs numba (:func:`available`)."""
     from gaitplan.kernels import aot
 

@@ -41,50 +41,14 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitplan.kernels import paper_layout, physical_layout
+from gaitplan.kernels.paper_layout import B1, F8, I8
+
 #: Set to "0" to use numba's JIT only (no ahead-of-time build or load).
 ENV = "GAITPLAN_AOT"
 
-_F, _B, _I = np.dtype(np.float64), np.dtype(np.bool_), np.dtype(np.int64)
 #: Each kernel's ``_score_all`` arguments: (name, dtype, rank; 0 a scalar).
-SIGNATURES: dict[str, tuple[tuple[str, np.dtype, int], ...]] = {
-    "paper": (
-        ("V", _F, 0),
-        ("S", _F, 1),
-        ("zc", _F, 1),
-        ("params", _F, 1),
-        ("regen", _B, 0),
-        ("n_samples", _I, 0),
-        ("gc_only", _B, 0),
-        ("out", _F, 2),
-        ("work", _F, 1),
-        ("iwork", _I, 1),
-    ),
-    "physical": (
-        ("V", _F, 0),
-        ("S", _F, 1),
-        ("zc", _F, 1),
-        ("scal", _F, 1),
-        ("legf", _F, 2),
-        ("pos", _F, 3),
-        ("rot", _F, 4),
-        ("rot_eye", _B, 2),
-        ("axes", _F, 3),
-        ("ax_k", _I, 2),
-        ("lcom", _F, 3),
-        ("lmass", _F, 2),
-        ("linertia", _F, 4),
-        ("cols", _I, 2),
-        ("jp", _F, 2),
-        ("need", _B, 1),
-        ("gc_kind", _I, 0),
-        ("regen", _B, 0),
-        ("n_samples", _I, 0),
-        ("gc_only", _B, 0),
-        ("out", _F, 2),
-        ("work", _F, 1),
-        ("iwork", _I, 1),
-    ),
-}
+SIGNATURES = {"paper": paper_layout.ARGUMENTS, "physical": physical_layout.ARGUMENTS}
 #: The source files each kernel's compiled code depends on (in gaitplan/kernels).
 _SOURCES = {
     "paper": ("paper.py", "paper_layout.py", "aot.py"),
@@ -217,7 +181,7 @@ def _checked(model: str, fn):
 
 
 def _numba_signature(model: str) -> str:
-    kinds = {_F: "f8", _B: "b1", _I: "i8"}
+    kinds = {F8: "f8", B1: "b1", I8: "i8"}
     args = []
     for _, dtype, rank in SIGNATURES[model]:
         dims = "" if rank == 0 else "[" + ", ".join([":"] * (rank - 1) + ["::1"]) + "]"

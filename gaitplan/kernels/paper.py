@@ -37,12 +37,10 @@ import math
 import numba as nb
 import numpy as np
 
-from gaitplan.kernels import paper_layout as layout
-from gaitplan.kernels.paper_layout import (  # noqa: F401 (the kernel's interface)
+from gaitplan.kernels.paper_layout import (
     _N_BOUND,
     _N_BRACKET,
     _N_SEG,
-    _WORK_FIXED,
     BRANCH,
     ENERGY,
     FEASIBLE,
@@ -52,9 +50,6 @@ from gaitplan.kernels.paper_layout import (  # noqa: F401 (the kernel's interfac
     JOINT_POSITION,
     MARGIN,
     MSR,
-    N_CON,
-    N_OUT,
-    N_PARAMS,
     OK,
     OK_,
     OUT_OF_RANGE,
@@ -513,31 +508,6 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen, qlim):
     return total, excess
 
 
-def score_batch(V, S, zc, params, regen, n_samples, gc_only, out) -> None:
-    """Score K candidates at speed V into out (K, N_OUT) (columns: module constants).
-
-    params (85,): scalars (12) W, C, dsp_ratio, g, eta a and eta b of the pattern,
-    the AZR's half length and width, mass, force sign (+-m), GC's shortest and
-    longest reach; then per leg (left, right) 14 values: the GC offset (3) =
-    ankle + com_offset - hip (joint origins), the IK offset (3) = cf.ankle +
-    com_offset - cf.hip, L1, L2, r_h (3) = com_offset - cf.hip and 3 unused; then
-    per leg a, b, c of its joints trunk to foot (2, 3, 6); then each constraint's
-    limit (4), margin scale (4) and the verdicts' tolerance (params[:85]); then
-    whether ``joint_position`` is judged (1.0 or 0.0), per leg its joints' signs (6),
-    URDF lower (6) and upper (6) bounds [rad] and whether its knee may bend backward
-    (2, 19), and joint_position's limit and margin scale (params[85:126]).
-    Constraint order geometry, zmp, friction, yaw, joint_position (its worst is
-    -inf and ok where it is not judged). Energy [J] and J are NaN where GC fails
-    or the closed form cannot reach; status OK, UNREACHABLE, OUT_OF_RANGE
-    (omega T / 2 overflows), INVALID (V, S or z_c not finite and > 0) or BRANCH
-    (module docstring). With ``gc_only`` only GC's worst, time and margin are
-    computed. (:func:`_score_all` with the scratch of
-    :func:`gaitplan.kernels.paper_layout.score_batch`; the compiled loop itself allocates
-    nothing and counts no references.)
-    """
-    layout.score_batch(_score_all, V, S, zc, params, regen, n_samples, gc_only, out)
-
-
 @nb.njit(cache=True, inline="always")
 def _view(buf, at, shape):
     """buf[at : at + prod(shape)] as an array of ``shape`` (a view), and the offset after it."""
@@ -549,10 +519,10 @@ def _view(buf, at, shape):
 
 @nb.njit(cache=True, _nrt=False)
 def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
-    """The loop of :func:`score_batch` over its candidates, compiled without numba's
-    reference counting: the views it takes per sample (of ``params`` and of the scratch
-    arrays, all views of ``work`` and ``iwork``) would otherwise each cost an atomic
-    increment and decrement (measured: 11 % of the kernel)."""
+    """The loop of :func:`~gaitplan.kernels.paper_layout.score_batch` over its candidates,
+    compiled without numba's reference counting: the views it takes per sample (of
+    ``params`` and of the scratch arrays, all views of ``work`` and ``iwork``) would
+    otherwise each cost an atomic increment and decrement (measured: 11 % of the kernel)."""
     scal = params[0:12]
     legs = params[12:40].reshape((2, 14))
     coef = params[40:76].reshape((2, 3, 6))

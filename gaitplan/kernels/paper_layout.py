@@ -30,6 +30,21 @@ _N_BRACKET = 24
 #: The scratch of fixed size (floats): st, sw, soles, offs, res.
 _WORK_FIXED = 34
 
+F8, B1, I8 = np.dtype(np.float64), np.dtype(np.bool_), np.dtype(np.int64)
+#: The arguments both kernels' loops begin with: (name, dtype, rank; 0 a scalar).
+CANDIDATES = (("V", F8, 0), ("S", F8, 1), ("zc", F8, 1))
+#: ... and end with: the options, the output and the scratch.
+TAIL = (
+    ("regen", B1, 0),
+    ("n_samples", I8, 0),
+    ("gc_only", B1, 0),
+    ("out", F8, 2),
+    ("work", F8, 1),
+    ("iwork", I8, 1),
+)
+#: The arguments of the kernel's loop (``_score_all``), in order.
+ARGUMENTS = (*CANDIDATES, ("params", F8, 1), *TAIL)
+
 
 def sample_counts(n_samples: int) -> tuple[int, int]:
     """(samples of the pattern's grid, samples of the reach's bracketing grid): the uniform
@@ -38,9 +53,27 @@ def sample_counts(n_samples: int) -> tuple[int, int]:
 
 
 def score_batch(score_all, V, S, zc, params, regen, n_samples, gc_only, out) -> None:
-    """``score_all`` (the kernel's loop, compiled ahead of time or by numba's JIT) on K
-    candidates at speed V into out (K, N_OUT), with the scratch it needs: it allocates
-    nothing itself (:func:`gaitplan.kernels.paper.score_batch`, the arguments)."""
+    """Score K candidates at speed V into out (K, N_OUT) (columns: module constants) with
+    ``score_all``, the kernel's loop (compiled ahead of time or by numba's JIT, which
+    allocates nothing and counts no references), given the scratch it needs.
+
+    params (85,): scalars (12) W, C, dsp_ratio, g, eta a and eta b of the pattern,
+    the AZR's half length and width, mass, force sign (+-m), GC's shortest and
+    longest reach; then per leg (left, right) 14 values: the GC offset (3) =
+    ankle + com_offset - hip (joint origins), the IK offset (3) = cf.ankle +
+    com_offset - cf.hip, L1, L2, r_h (3) = com_offset - cf.hip and 3 unused; then
+    per leg a, b, c of its joints trunk to foot (2, 3, 6); then each constraint's
+    limit (4), margin scale (4) and the verdicts' tolerance (params[:85]); then
+    whether ``joint_position`` is judged (1.0 or 0.0), per leg its joints' signs (6),
+    URDF lower (6) and upper (6) bounds [rad] and whether its knee may bend backward
+    (2, 19), and joint_position's limit and margin scale (params[85:126]).
+    Constraint order geometry, zmp, friction, yaw, joint_position (its worst is
+    -inf and ok where it is not judged). Energy [J] and J are NaN where GC fails
+    or the closed form cannot reach; status OK, UNREACHABLE, OUT_OF_RANGE
+    (omega T / 2 overflows), INVALID (V, S or z_c not finite and > 0) or BRANCH
+    (:mod:`gaitplan.kernels.paper`). With ``gc_only`` only GC's worst, time and margin
+    are computed.
+    """
     n, nbk = sample_counts(n_samples)
     work = np.zeros(9 * _N_SEG + _N_BOUND + n + 7 * nbk + _WORK_FIXED)
     iwork = np.zeros(n + nbk, dtype=np.int64)

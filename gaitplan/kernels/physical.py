@@ -42,9 +42,9 @@ The helpers allocate nothing and are compiled without numba's reference counting
 the counting's atomic operations otherwise cost more than the arithmetic (measured:
 about 3x the whole kernel's time). So is the loop over the candidates
 (:func:`_score_all`), whose scratch arrays are views of one buffer that
-:func:`score_batch`, a Python function, allocates: the reference counting of the
-calls it makes per sample cost another 15 % of the kernel. Nothing compiled here
-allocates or counts references.
+:func:`~gaitplan.kernels.physical_layout.score_batch`, a Python function, allocates:
+the reference counting of the calls it makes per sample cost another 15 % of the
+kernel. Nothing compiled here allocates or counts references.
 
 The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`: numba's disk
 cache of this module does not see edits to that one (clear ``__pycache__`` after
@@ -59,9 +59,7 @@ import numba as nb
 import numpy as np
 
 from gaitplan.kernels import paper
-from gaitplan.kernels import physical_layout as layout
-from gaitplan.kernels.physical_layout import (  # noqa: F401 (the kernel's interface)
-    _WORK_FIXED,
+from gaitplan.kernels.physical_layout import (
     BRANCH,
     CONTACT_FRICTION,
     CONTACT_YAW,
@@ -77,7 +75,6 @@ from gaitplan.kernels.physical_layout import (  # noqa: F401 (the kernel's inter
     MOTOR_SPEED,
     MSR,
     N_JR,
-    N_KIND,
     N_OUT,
     OK,
     OUT_OF_RANGE,
@@ -87,7 +84,6 @@ from gaitplan.kernels.physical_layout import (  # noqa: F401 (the kernel's inter
     TIME,
     UNREACHABLE,
     VOLTAGE,
-    WB_GEOMETRY,
     WORST,
     YAW,
     ZMP,
@@ -989,29 +985,6 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     return p_bus, p_clip
 
 
-def score_batch(*args) -> None:
-    """Score K candidates at speed V into out (K, N_OUT) (columns: module constants).
-
-    Arguments, in order: V, S (K,), zc (K,), scal, legf, pos, rot, rot_eye, axes, ax_k,
-    lcom, lmass, linertia, cols, jp, need, gc_kind, regen, n_samples, gc_only, out.
-    scal (N_SCAL,): the S_* scalars; legf (2, N_LEGF): the L_* values of the left and
-    right leg; pos (2, 6, 3), rot (2, 6, 3, 3), rot_eye (2, 6) bool, axes (2, 6, 3),
-    ax_k (2, 6) (the axis's coordinate when it is +-e_k, else -1): each leg's chain
-    (dynamics.BodyModel, trunk frame); lcom (2, 6, 3), lmass (2, 6), linertia
-    (2, 6, 3, 3): its links; cols (2, 6): each leg joint's column; jp (N_JP, J): the
-    J_* values per joint (limits +inf where none); need (N_KIND,) bool: the kinds to
-    compute; gc_kind GEOMETRY or WB_GEOMETRY (the pruning constraint); regen: the bus
-    regenerates (else each joint's negative power counts as zero). Worst values and
-    times of kinds that need the motion, energy and MSR are NaN without motion; status
-    OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails),
-    OUT_OF_RANGE or INVALID (the numpy path handles those). With ``gc_only`` only GC.
-    (:func:`_score_all` with the scratch of
-    :func:`gaitplan.kernels.physical_layout.score_batch`: the compiled loop itself
-    allocates nothing and counts no references.)
-    """
-    layout.score_batch(_score_all, *args)
-
-
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _score_all(
     V,
@@ -1038,9 +1011,10 @@ def _score_all(
     work,
     iwork,
 ):
-    """The loop of :func:`score_batch` over its candidates, compiled without reference
-    counting (module docstring): its scratch arrays are views of ``work`` and ``iwork``
-    (zeroed; :data:`_WORK_FIXED` plus the sizes that depend on the sample counts)."""
+    """The loop of :func:`~gaitplan.kernels.physical_layout.score_batch` over its
+    candidates, compiled without reference counting (module docstring): its scratch arrays
+    are views of ``work`` and ``iwork`` (zeroed; ``physical_layout._WORK_FIXED`` plus the
+    sizes that depend on the sample counts)."""
     W = scal[S_W]
     C = scal[S_C]
     dsp = scal[S_DSP]

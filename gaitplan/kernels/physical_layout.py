@@ -11,7 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitplan.kernels.paper_layout import _N_BOUND, _N_SEG, sample_counts
+from gaitplan.kernels.paper_layout import (
+    _N_BOUND,
+    _N_SEG,
+    B1,
+    CANDIDATES,
+    F8,
+    I8,
+    TAIL,
+    sample_counts,
+)
 
 #: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it).
 OK, PRUNED, UNREACHABLE, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4, 5
@@ -43,14 +52,50 @@ N_JR = 8
 #: The scratch of fixed size (floats): the kernel's arrays but tab, bnd, ts, sts, tg, fgg,
 #: i_prev, isq and jr, whose sizes depend on the sample counts and the number of joints.
 _WORK_FIXED = 608
+#: The arguments of the kernel's loop (``_score_all``), in order.
+ARGUMENTS = (
+    *CANDIDATES,
+    ("scal", F8, 1),
+    ("legf", F8, 2),
+    ("pos", F8, 3),
+    ("rot", F8, 4),
+    ("rot_eye", B1, 2),
+    ("axes", F8, 3),
+    ("ax_k", I8, 2),
+    ("lcom", F8, 3),
+    ("lmass", F8, 2),
+    ("linertia", F8, 4),
+    ("cols", I8, 2),
+    ("jp", F8, 2),
+    ("need", B1, 1),
+    ("gc_kind", I8, 0),
+    *TAIL,
+)
+_NAMES = [name for name, _, _ in ARGUMENTS]
 #: Positions of n_samples and jp among score_batch's arguments.
-_ARG_JP, _ARG_N_SAMPLES = 14, 18
+_ARG_JP, _ARG_N_SAMPLES = _NAMES.index("jp"), _NAMES.index("n_samples")
 
 
 def score_batch(score_all, *args) -> None:
-    """``score_all`` (the kernel's loop, compiled ahead of time or by numba's JIT) on the
-    arguments of :func:`gaitplan.kernels.physical.score_batch`, with the scratch it needs:
-    it allocates nothing itself."""
+    """Score K candidates at speed V into out (K, N_OUT) (columns: module constants) with
+    ``score_all``, the kernel's loop (compiled ahead of time or by numba's JIT, which
+    allocates nothing and counts no references), given the scratch it needs.
+
+    Arguments, in order: V, S (K,), zc (K,), scal, legf, pos, rot, rot_eye, axes, ax_k,
+    lcom, lmass, linertia, cols, jp, need, gc_kind, regen, n_samples, gc_only, out (the
+    S_*, L_* and J_* indices are those of :mod:`gaitplan.kernels.physical`).
+    scal (N_SCAL,): the S_* scalars; legf (2, N_LEGF): the L_* values of the left and
+    right leg; pos (2, 6, 3), rot (2, 6, 3, 3), rot_eye (2, 6) bool, axes (2, 6, 3),
+    ax_k (2, 6) (the axis's coordinate when it is +-e_k, else -1): each leg's chain
+    (dynamics.BodyModel, trunk frame); lcom (2, 6, 3), lmass (2, 6), linertia
+    (2, 6, 3, 3): its links; cols (2, 6): each leg joint's column; jp (N_JP, J): the
+    J_* values per joint (limits +inf where none); need (N_KIND,) bool: the kinds to
+    compute; gc_kind GEOMETRY or WB_GEOMETRY (the pruning constraint); regen: the bus
+    regenerates (else each joint's negative power counts as zero). Worst values and
+    times of kinds that need the motion, energy and MSR are NaN without motion; status
+    OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails),
+    OUT_OF_RANGE or INVALID (the numpy path handles those). With ``gc_only`` only GC.
+    """
     n_samples, jp = args[_ARG_N_SAMPLES], args[_ARG_JP]
     n, nbk = sample_counts(n_samples)
     nj = jp.shape[1]
