@@ -140,25 +140,45 @@ def default_bounds(problem: Problem) -> Bounds:
 
 
 class _Objective:
-    """Counts and batches calls to the problem's scorer at one speed."""
+    """Counts, batches and memoises calls to the problem's scorer at one speed.
+
+    A candidate is scored once: the pattern search's stencils overlap (a move's opposite
+    neighbour is the point it came from, and others coincide to the bit), and a
+    candidate's scores do not depend on the batch it is scored in. ``n`` counts the
+    candidates actually scored.
+    """
+
+    #: Candidates remembered before the memo starts afresh.
+    MEMO_SIZE = 8192
 
     def __init__(self, problem: Problem, speed: float):
         self.problem = problem
         self.speed = speed
         self.n = 0
-        self._cache: dict[tuple[float, float], Scores] = {}
+        self._rows: dict[tuple[float, float], tuple[Scores, int]] = {}
 
     def score(self, S: np.ndarray, z: np.ndarray) -> Scores:
-        self.n += len(S)
-        return self.problem.score(self.speed, S, z)
+        S, z = np.asarray(S, dtype=float), np.asarray(z, dtype=float)
+        if S.size == 0:
+            return self.problem.score(self.speed, S, z)
+        keys = list(zip(S.tolist(), z.tolist(), strict=True))
+        if len(self._rows) + len(keys) > self.MEMO_SIZE:
+            self._rows.clear()
+        new: dict[tuple[float, float], int] = {}  # the candidates not scored yet: first index
+        for i, key in enumerate(keys):
+            if key not in self._rows:
+                new.setdefault(key, i)
+        if new:
+            at = np.fromiter(new.values(), dtype=int, count=len(new))
+            part = self.problem.score(self.speed, S[at], z[at])
+            self.n += len(new)
+            self._rows.update((key, (part, j)) for j, key in enumerate(new))
+            if len(new) == len(keys):
+                return part
+        return Scores.gather([self._rows[key] for key in keys])
 
     def point(self, S: float, z: float) -> Scores:
-        key = (float(S), float(z))
-        if key not in self._cache:
-            if len(self._cache) > 4096:
-                self._cache.clear()
-            self._cache[key] = self.score(np.array([S]), np.array([z]))
-        return self._cache[key]
+        return self.score(np.array([S]), np.array([z]))
 
 
 def feasibility_map(
