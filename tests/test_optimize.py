@@ -109,9 +109,11 @@ def test_default_box_is_the_papers_and_follows_a_taller_robot(problem):
     assert opt.feasible and "z_c_upper" not in opt.binding and "geometry" in opt.binding
 
 
+
 def test_the_objective_scores_each_candidate_once_and_as_the_problem_does(problem):
     """The optimiser's memo: a batch with repeats, and candidates scored before, cost only
-    the distinct new candidates, and the scores are the problem's own, in the batch's order."""
+    the distinct new candidates, and J (inf where infeasible) is the problem's own, in the
+    batch's order."""
     from gaitplan.search.optimizer import _Objective
 
     calls = []
@@ -122,16 +124,12 @@ def test_the_objective_scores_each_candidate_once_and_as_the_problem_does(proble
             return super().score(speed, S, z)
 
     obj = _Objective(Counting(problem.robot, options=PAPER), 0.4)
-    first = obj.score(np.array([0.2, 0.3]), np.array([0.8, 0.8]))
-    S = np.array([0.3, 0.25, 0.2, 0.25, 0.3])
-    z = np.array([0.8, 0.78, 0.8, 0.78, 0.8])
-    got = obj.score(S, z)
-    assert calls == [2, 1] and obj.n == 3
+    first = obj.msr(np.array([0.2, 0.3]), np.array([0.8, 0.8]))
+    S = np.array([0.3, 0.25, 0.2, 0.25, 0.3, 1.1])
+    z = np.array([0.8, 0.78, 0.8, 0.78, 0.8, 0.5])
+    got = obj.msr(S, z)
+    assert calls == [2, 2] and obj.n == 4
     want = problem.score(0.4, S, z)
-    np.testing.assert_array_equal(got.step_length, S)
-    np.testing.assert_array_equal(got.msr, want.msr)
-    np.testing.assert_array_equal(got.feasible, want.feasible)
-    for field in ("ok", "worst", "time", "margin"):
-        for name, values in getattr(want, field).items():
-            np.testing.assert_array_equal(getattr(got, field)[name], values)
-    assert obj.point(0.2, 0.8).msr[0] == first.msr[0] and calls == [2, 1]
+    assert want.feasible[:5].all() and not want.feasible[5]
+    np.testing.assert_array_equal(got, np.where(want.feasible, want.msr, np.inf))
+    assert obj.msr(np.array([0.2]), np.array([0.8]))[0] == first[0] and calls == [2, 2]

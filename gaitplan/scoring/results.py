@@ -42,30 +42,6 @@ class Scores:
     margin: dict[str, np.ndarray]
 
     @staticmethod
-    def gather(rows: Sequence[tuple[Scores, int]]) -> Scores:
-        """The candidates that ``rows`` names, in order: (scores, index in them) pairs."""
-
-        def pick(get):
-            return np.array([get(s)[i] for s, i in rows])
-
-        names = list(rows[0][0].ok)
-
-        def pick_dict(name):
-            return {n: pick(lambda s, n=n: getattr(s, name)[n]) for n in names}
-
-        return Scores(
-            step_length=pick(lambda s: s.step_length),
-            com_height=pick(lambda s: s.com_height),
-            msr=pick(lambda s: s.msr),
-            energy=pick(lambda s: s.energy),
-            feasible=pick(lambda s: s.feasible),
-            ok=pick_dict("ok"),
-            worst=pick_dict("worst"),
-            time=pick_dict("time"),
-            margin=pick_dict("margin"),
-        )
-
-    @staticmethod
     def concatenate(parts: Sequence[Scores]) -> Scores:
         """Join scores of several batches in order."""
 

@@ -140,10 +140,12 @@ def default_bounds(problem: Problem) -> Bounds:
 
 
 class _Objective:
-    """Counts, batches and memoises calls to the problem's scorer at one speed.
+    """Counts and batches calls to the problem's scorer at one speed, and memoises what
+    the searches read of them.
 
-    A candidate is scored once: the pattern search's stencils overlap (a move's opposite
-    neighbour is the point it came from, and others coincide to the bit), and a
+    :meth:`msr` (J where feasible, else inf: all the pattern search and the walk along the
+    reach need) scores a candidate once: the pattern search's stencils overlap (a move's
+    opposite neighbour is the point it came from, and others coincide to the bit), and a
     candidate's scores do not depend on the batch it is scored in. ``n`` counts the
     candidates actually scored.
     """
@@ -155,30 +157,26 @@ class _Objective:
         self.problem = problem
         self.speed = speed
         self.n = 0
-        self._rows: dict[tuple[float, float], tuple[Scores, int]] = {}
+        self._msr: dict[tuple[float, float], float] = {}
 
     def score(self, S: np.ndarray, z: np.ndarray) -> Scores:
-        S, z = np.asarray(S, dtype=float), np.asarray(z, dtype=float)
-        if S.size == 0:
-            return self.problem.score(self.speed, S, z)
-        keys = list(zip(S.tolist(), z.tolist(), strict=True))
-        if len(self._rows) + len(keys) > self.MEMO_SIZE:
-            self._rows.clear()
-        new: dict[tuple[float, float], int] = {}  # the candidates not scored yet: first index
-        for i, key in enumerate(keys):
-            if key not in self._rows:
-                new.setdefault(key, i)
-        if new:
-            at = np.fromiter(new.values(), dtype=int, count=len(new))
-            part = self.problem.score(self.speed, S[at], z[at])
-            self.n += len(new)
-            self._rows.update((key, (part, j)) for j, key in enumerate(new))
-            if len(new) == len(keys):
-                return part
-        return Scores.gather([self._rows[key] for key in keys])
+        """The problem's scores of every candidate (not memoised), remembering their J."""
+        self.n += len(S)
+        s = self.problem.score(self.speed, S, z)
+        if len(self._msr) + len(S) > self.MEMO_SIZE:
+            self._msr.clear()
+        m = np.where(s.feasible, s.msr, np.inf).tolist()
+        self._msr.update(zip(zip(s.step_length.tolist(), s.com_height.tolist()), m))
+        return s
 
-    def point(self, S: float, z: float) -> Scores:
-        return self.score(np.array([S]), np.array([z]))
+    def msr(self, S: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """J of each candidate where it is feasible, inf elsewhere; each scored once."""
+        keys = list(zip(np.asarray(S, dtype=float).tolist(), np.asarray(z, dtype=float).tolist()))
+        new = [k for k in dict.fromkeys(keys) if k not in self._msr]
+        if new:
+            S_new, z_new = zip(*new)
+            self.score(np.array(S_new), np.array(z_new))
+        return np.array([self._msr[k] for k in keys])
 
 
 def feasibility_map(
@@ -261,10 +259,10 @@ def optimize(
         frac = np.linspace(0.0, 1.0, 12)
         bz = np.repeat(band_z, frac.size)
         bS = s_lo + np.tile(frac, band_z.size) * (reach.s_max_at(bz) - s_lo)
-        sc = obj.score(np.maximum(bS, s_lo), bz)
-        starts_S = np.concatenate([starts_S, np.maximum(bS, s_lo)])
+        bS = np.maximum(bS, s_lo)
+        starts_S = np.concatenate([starts_S, bS])
         starts_z = np.concatenate([starts_z, bz])
-        starts_m = np.concatenate([starts_m, np.where(sc.feasible, sc.msr, np.inf)])
+        starts_m = np.concatenate([starts_m, obj.msr(bS, bz)])
     if not np.isfinite(starts_m).any():
         return Optimum(
             speed=float(speed),
@@ -307,8 +305,7 @@ def optimize(
 
 
 def _feasible_msr(obj: _Objective, S: float, z: float) -> float:
-    s = obj.point(S, z)
-    return float(s.msr[0]) if bool(s.feasible[0]) else math.inf
+    return float(obj.msr(np.array([S]), np.array([z]))[0])
 
 
 def _last_reaching(margin, lo: np.ndarray, hi: np.ndarray, tol: float, n: int = 17):
@@ -430,8 +427,7 @@ def _follow_reach(
     for half in (1e-2, 1e-3, 1e-4, 1e-5):
         z = np.unique(np.clip(best[1] + np.linspace(-half, half, 21), z_lo, reach.z_top))
         S = np.clip(reach.exact_s_max(obj, z, bounds) - 1e-7, s_lo, s_hi)
-        s = obj.score(S, z)
-        m = np.where(s.feasible, s.msr, np.inf)
+        m = obj.msr(S, z)
         i = int(np.argmin(m))
         if m[i] < m_best:
             best, m_best = (float(S[i]), float(z[i])), float(m[i])
@@ -457,8 +453,7 @@ def _polish(
         pts = best + h * _STENCIL
         pts[:, 0] = np.clip(pts[:, 0], s_lo, s_hi)
         pts[:, 1] = np.clip(pts[:, 1], z_lo, z_hi)
-        s = obj.score(pts[:, 0], pts[:, 1])
-        m = np.where(s.feasible, s.msr, np.inf)
+        m = obj.msr(pts[:, 0], pts[:, 1])
         i = int(np.argmin(m))
         if m[i] < m_best:
             best, m_best = pts[i], float(m[i])
