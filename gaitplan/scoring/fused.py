@@ -83,6 +83,11 @@ class FusedInputs:
     n_samples: int
     names: tuple[str, ...]  # the problem's constraints, a prefix of FUSED_CONSTRAINTS
 
+    @functools.cached_property
+    def index(self) -> dict[str, int]:
+        """Each constraint's row in a block of the kernel's output columns."""
+        return {n: i for i, n in enumerate(self.names)}
+
 
 def fused_inputs(problem: Problem) -> FusedInputs | PhysicalInputs | None:
     """The kernel's inputs for ``problem`` (packed once), or None where it cannot use them."""
@@ -220,7 +225,8 @@ def _candidates(speed, S, z) -> tuple[np.ndarray, np.ndarray] | None:
         S = S.reshape(1)
     if z.ndim == 0:
         z = z.reshape(1)
-    if S.ndim != 1 or S.shape != z.shape or np.ndim(speed) != 0:
+    scalar = isinstance(speed, float) or np.ndim(speed) == 0  # (np.ndim alone costs 1 us)
+    if S.ndim != 1 or S.shape != z.shape or not scalar:
         return None
     return _one_signature(S), _one_signature(z)
 
@@ -236,7 +242,7 @@ def _run(inputs: FusedInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, inputs.params, inputs.regeneration, inputs.n_samples, gc_only)
     _call("compile_s", "paper", args, out)
-    if (out[:, kernel.STATUS] >= kernel.OUT_OF_RANGE).any():  # the numpy path raises
+    if out.size and out[:, kernel.STATUS].max() >= kernel.OUT_OF_RANGE:  # numpy path raises
         return None
     return out
 
@@ -253,22 +259,22 @@ def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
     out = _run(inputs, speed, S, z, False)
     if out is None:
         return None
-    from gaitplan.scoring.results import Scores
+    from gaitplan.scoring.results import NamedRows, Scores
 
     kr = paper_layout
-    names = inputs.names
-    cols = out.T  # (N_OUT, K): a constraint's values are a row (one view each)
-    nc = len(names)
+    index = inputs.index
+    cols = out.T  # (N_OUT, K): a constraint's values are a row
+    nc = len(index)
     return Scores(
         step_length=np.array(S, dtype=float).reshape(-1),
         com_height=np.array(z, dtype=float).reshape(-1),
         msr=cols[kr.MSR],
         energy=cols[kr.ENERGY],
         feasible=cols[kr.FEASIBLE] != 0.0,
-        ok=dict(zip(names, cols[kr.OK_ : kr.OK_ + nc] != 0.0, strict=True)),
-        worst=dict(zip(names, cols[kr.WORST : kr.WORST + nc], strict=True)),
-        time=dict(zip(names, cols[kr.TIME : kr.TIME + nc], strict=True)),
-        margin=dict(zip(names, cols[kr.MARGIN : kr.MARGIN + nc], strict=True)),
+        ok=NamedRows(index, cols[kr.OK_ : kr.OK_ + nc] != 0.0),
+        worst=NamedRows(index, cols[kr.WORST : kr.WORST + nc]),
+        time=NamedRows(index, cols[kr.TIME : kr.TIME + nc]),
+        margin=NamedRows(index, cols[kr.MARGIN : kr.MARGIN + nc]),
     )
 
 
@@ -321,6 +327,11 @@ class PhysicalInputs:
     def names(self) -> tuple[str, ...]:
         """The constraints' names, in the problem's order."""
         return tuple(c.name for c in self.constraints)
+
+    @functools.cached_property
+    def index(self) -> dict[str, int]:
+        """Each constraint's row in the (C, K) blocks of its scores."""
+        return {n: i for i, n in enumerate(self.names)}
 
     @functools.cached_property
     def kinds(self) -> np.ndarray:
@@ -553,14 +564,14 @@ def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndar
     out = np.empty((S.shape[0], kernel.N_OUT))
     args = (float(speed), S, z, *inputs.arrays, inputs.regeneration, inputs.n_samples, gc_only)
     _call("physical_compile_s", "physical", args, out)
-    if (out[:, kernel.STATUS] >= kernel.OUT_OF_RANGE).any():  # the numpy path raises
+    if out.size and out[:, kernel.STATUS].max() >= kernel.OUT_OF_RANGE:  # numpy path raises
         return None
     return out
 
 
 def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> Scores | None:
     """Problem.score of the physical model through its kernel (None: the numpy path runs)."""
-    from gaitplan.scoring.results import Scores
+    from gaitplan.scoring.results import NamedRows, Scores
 
     out = _run_physical(inputs, speed, S, z, False)
     if out is None:
@@ -580,15 +591,15 @@ def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> S
     g = inputs.gc_index  # no motion although GC holds: GC fails
     ok[g] &= ~failed
     margin[g] = np.where(failed, np.minimum(margin[g], 0.0), margin[g])
-    names = inputs.names
+    index = inputs.index
     return Scores(
         step_length=np.array(S, dtype=float).reshape(-1),
         com_height=np.array(z, dtype=float).reshape(-1),
         msr=msr,
         energy=out[:, kr.ENERGY].copy(),
         feasible=motion & np.isfinite(msr) & ok.all(axis=0),
-        ok=dict(zip(names, ok, strict=True)),
-        worst=dict(zip(names, worst, strict=True)),
-        time=dict(zip(names, when, strict=True)),
-        margin=dict(zip(names, margin, strict=True)),
+        ok=NamedRows(index, ok),
+        worst=NamedRows(index, worst),
+        time=NamedRows(index, when),
+        margin=NamedRows(index, margin),
     )

@@ -10,7 +10,7 @@ import csv
 import json
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -19,6 +19,34 @@ import numpy as np
 from gaitplan.fileio import atomic_write
 from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.resultfile import RESULT_FORMAT, read_result
+
+
+class NamedRows(Mapping):
+    """A read-only mapping of names to the rows of a 2-D array (a row is a view of it, made
+    when asked for): what the compiled scorer's columns give as ``Scores.ok`` and the
+    other per-constraint maps, without a dict of views built at every call, which cost
+    more than the kernel itself for a lone candidate.
+
+    ``index`` maps each name to its row (shared by every call of one problem).
+    """
+
+    __slots__ = ("_index", "_rows")
+
+    def __init__(self, index: Mapping[str, int], rows: np.ndarray):
+        self._index = index
+        self._rows = rows
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._rows[self._index[name]]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._index)
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+    def __repr__(self) -> str:
+        return f"NamedRows({dict(self)!r})"
 
 
 @dataclass(frozen=True)
@@ -36,10 +64,10 @@ class Scores:
     msr: np.ndarray  # [-]
     energy: np.ndarray  # [J]
     feasible: np.ndarray  # bool
-    ok: dict[str, np.ndarray]
-    worst: dict[str, np.ndarray]
-    time: dict[str, np.ndarray]
-    margin: dict[str, np.ndarray]
+    ok: Mapping[str, np.ndarray]
+    worst: Mapping[str, np.ndarray]
+    time: Mapping[str, np.ndarray]
+    margin: Mapping[str, np.ndarray]
 
     @staticmethod
     def concatenate(parts: Sequence[Scores]) -> Scores:

@@ -165,17 +165,17 @@ class _Objective:
         s = self.problem.score(self.speed, S, z)
         if len(self._msr) + len(S) > self.MEMO_SIZE:
             self._msr.clear()
-        m = np.where(s.feasible, s.msr, np.inf).tolist()
-        self._msr.update(zip(zip(s.step_length.tolist(), s.com_height.tolist()), m))
+        keys = zip(s.step_length.tolist(), s.com_height.tolist(), strict=True)
+        self._msr.update(zip(keys, np.where(s.feasible, s.msr, np.inf).tolist(), strict=True))
         return s
 
     def msr(self, S: np.ndarray, z: np.ndarray) -> np.ndarray:
         """J of each candidate where it is feasible, inf elsewhere; each scored once."""
-        keys = list(zip(np.asarray(S, dtype=float).tolist(), np.asarray(z, dtype=float).tolist()))
+        S, z = np.asarray(S, dtype=float).tolist(), np.asarray(z, dtype=float).tolist()
+        keys = list(zip(S, z, strict=True))
         new = [k for k in dict.fromkeys(keys) if k not in self._msr]
         if new:
-            S_new, z_new = zip(*new)
-            self.score(np.array(S_new), np.array(z_new))
+            self.score(np.array([k[0] for k in new]), np.array([k[1] for k in new]))
         return np.array([self._msr[k] for k in keys])
 
 
