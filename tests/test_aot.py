@@ -55,7 +55,7 @@ def _args(problem: Problem, speed: float, k: int, seed: int):
     z = rng.uniform(max(bounds.com_height[0], bottom), top + 0.05, k)  # some beyond reach
     inputs = fused.fused_inputs(problem)
     if isinstance(inputs, fused.PhysicalInputs):
-        rest = (*inputs.arrays, inputs.regeneration, inputs.n_samples, False)
+        rest = (*inputs.arrays, inputs.never_stop, inputs.regeneration, inputs.n_samples, False)
         return "physical", (speed, S, z, *rest)
     return "paper", (speed, S, z, inputs.params, inputs.regeneration, inputs.n_samples, False)
 

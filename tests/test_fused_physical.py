@@ -191,3 +191,24 @@ def test_compile_time_is_reported(problems):
     problems["paper"].score(0.4, [0.2], [0.8])
     seconds = fused.compile_seconds("physical")
     assert seconds is not None and seconds > 0
+
+
+@pytest.mark.parametrize(
+    ("robot", "speed"), [("paper", 0.4), ("paper", 1.2), ("anthropometric", 0.8), ("talos", 0.6)]
+)
+def test_a_pass_cut_short_at_the_first_violation_gives_the_full_passs_verdict(
+    problems, robot, speed
+):
+    """feasible_msr (each infeasible candidate's pass ended at the first sample past a
+    limit) is J where the full pass finds the candidate feasible and inf elsewhere, to the
+    bit; and passes were indeed cut short (the drives' limits fail early in the step)."""
+    problem = problems[robot]
+    S, z = _sample(problem, 60, seed=11)
+    full = problem.score(speed, S, z)
+    np.testing.assert_array_equal(
+        problem.feasible_msr(speed, S, z), np.where(full.feasible, full.msr, np.inf)
+    )
+    inputs = fused_inputs(problem)
+    out = fused._run_physical(inputs, speed, S, z, False, inputs.stop_when_infeasible)
+    stopped = out[:, fused.physical_layout.STATUS] == fused.physical_layout.STOPPED
+    assert stopped.any() and not full.feasible[stopped].any()

@@ -32,6 +32,11 @@ kernel against it and against the per-sample Pinocchio path); it converges the
 placement to 1e-11 m over the whole batch, this kernel per sample, so the two
 agree to round-off of that tolerance (1e-10 relative), not bit for bit.
 
+Where only the verdict matters (the optimiser's searches: J where feasible, else
+nothing), ``stop`` holds each judged kind's threshold, and a candidate's pass ends at
+the first sample whose running worst passes one (status STOPPED): a gait too fast for
+the drives fails at the start of its step, and the rest of the step is not computed.
+
 A candidate whose knee-forward angles leave the URDF's range on a leg whose knee may
 also bend backward gets status BRANCH: the numpy pipeline decides there whether the
 knee-backward branch stays inside (robot/kinematics.py, ``leg_motion``), as in the
@@ -81,6 +86,7 @@ from gaitplan.kernels.physical_layout import (
     PRUNED,
     RMS_CURRENT,
     STATUS,
+    STOPPED,
     TIME,
     UNREACHABLE,
     VOLTAGE,
@@ -1004,6 +1010,7 @@ def _score_all(
     jp,
     need,
     gc_kind,
+    stop,
     regen,
     n_samples,
     gc_only,
@@ -1029,6 +1036,9 @@ def _score_all(
     eps = scal[S_EPS]
     nj = jp.shape[1]
     branches = legf[0, L_BACKWARD] > 0.0 or legf[1, L_BACKWARD] > 0.0
+    # Cut a candidate short where a value passes its threshold in stop (not where a knee
+    # may bend backward: the numpy pipeline may then find another branch within limits).
+    may_stop = not branches
     at = 0
     iat = 0
     tab, at = paper._view(work, at, (9, _N_SEG))
@@ -1197,6 +1207,9 @@ def _score_all(
         if not reach:
             out[k, STATUS] = PRUNED
             continue
+        if may_stop and (zmp_w > stop[ZMP] or fr_w > stop[FRICTION] or yaw_w > stop[YAW]):
+            out[k, STATUS] = STOPPED
+            continue
         # The whole body, sample by sample.
         mbz_w = cf_w = cy_w = -np.inf
         mbz_t = cf_t = cy_t = 0.0
@@ -1210,6 +1223,7 @@ def _score_all(
         for j in range(nj):
             isq[j] = 0.0
         ok = True
+        stopped = False
         knee_back = False
         t_prev = 0.0
         sup_prev = 0.0
@@ -1343,6 +1357,13 @@ def _score_all(
             )
             for c in range(6):
                 lim_w[c], lim_t[c] = _better(lim_w[c], lim_t[c], util[c], t)
+            if may_stop:
+                stopped = mbz_w > stop[MB_ZMP] or cf_w > stop[CONTACT_FRICTION]
+                stopped = stopped or cy_w > stop[CONTACT_YAW]
+                for c in range(6):
+                    stopped = stopped or lim_w[c] > stop[JOINT_POSITION + c]
+                if stopped:
+                    break
             if regen:
                 sup = max(p_bus, 0.0) + eps * min(p_bus, 0.0)
             else:
@@ -1362,6 +1383,9 @@ def _score_all(
             t1 = t
         if not ok:
             out[k, STATUS] = UNREACHABLE
+            continue
+        if stopped:
+            out[k, STATUS] = STOPPED
             continue
         if knee_back:
             out[k, STATUS] = BRANCH

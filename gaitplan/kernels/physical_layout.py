@@ -22,8 +22,9 @@ from gaitplan.kernels.paper_layout import (
     sample_counts,
 )
 
-#: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it).
-OK, PRUNED, UNREACHABLE, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4, 5
+#: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it;
+#: STOPPED: a value passed its threshold in ``stop``, the pass was cut short).
+OK, PRUNED, UNREACHABLE, STOPPED, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4, 5, 6
 #: Constraint kinds the kernel computes (index into the worst and time columns).
 (
     GEOMETRY,
@@ -69,6 +70,7 @@ ARGUMENTS = (
     ("jp", F8, 2),
     ("need", B1, 1),
     ("gc_kind", I8, 0),
+    ("stop", F8, 1),
     *TAIL,
 )
 _NAMES = [name for name, _, _ in ARGUMENTS]
@@ -82,7 +84,7 @@ def score_batch(score_all, *args) -> None:
     allocates nothing and counts no references), given the scratch it needs.
 
     Arguments, in order: V, S (K,), zc (K,), scal, legf, pos, rot, rot_eye, axes, ax_k,
-    lcom, lmass, linertia, cols, jp, need, gc_kind, regen, n_samples, gc_only, out (the
+    lcom, lmass, linertia, cols, jp, need, gc_kind, stop, regen, n_samples, gc_only, out (the
     S_*, L_* and J_* indices are those of :mod:`gaitplan.kernels.physical`).
     scal (N_SCAL,): the S_* scalars; legf (2, N_LEGF): the L_* values of the left and
     right leg; pos (2, 6, 3), rot (2, 6, 3, 3), rot_eye (2, 6) bool, axes (2, 6, 3),
@@ -90,11 +92,16 @@ def score_batch(score_all, *args) -> None:
     (dynamics.BodyModel, trunk frame); lcom (2, 6, 3), lmass (2, 6), linertia
     (2, 6, 3, 3): its links; cols (2, 6): each leg joint's column; jp (N_JP, J): the
     J_* values per joint (limits +inf where none); need (N_KIND,) bool: the kinds to
-    compute; gc_kind GEOMETRY or WB_GEOMETRY (the pruning constraint); regen: the bus
+    compute; gc_kind GEOMETRY or WB_GEOMETRY (the pruning constraint); stop (N_KIND,):
+    thresholds, a candidate's pass ending (status STOPPED, energy and MSR NaN, the other
+    outputs partial) at the first sample where the running worst of a kind other than
+    GC's and RMS_CURRENT passes its threshold (+inf: never; robots whose knees may bend
+    backward never stop); regen: the bus
     regenerates (else each joint's negative power counts as zero). Worst values and
     times of kinds that need the motion, energy and MSR are NaN without motion; status
-    OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails),
-    OUT_OF_RANGE or INVALID (the numpy path handles those). With ``gc_only`` only GC.
+    OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails), STOPPED,
+    OUT_OF_RANGE, INVALID or BRANCH (the numpy path handles those three). With ``gc_only``
+    only GC.
     """
     n_samples, jp = args[_ARG_N_SAMPLES], args[_ARG_JP]
     n, nbk = sample_counts(n_samples)

@@ -334,6 +334,21 @@ class PhysicalInputs:
         return {n: i for i, n in enumerate(self.names)}
 
     @functools.cached_property
+    def never_stop(self) -> np.ndarray:
+        """(N_KIND,) +inf: the kernel's ``stop`` that runs every candidate's pass to its end."""
+        return np.full(physical_layout.N_KIND, np.inf)
+
+    @functools.cached_property
+    def stop_when_infeasible(self) -> np.ndarray:
+        """(N_KIND,) the kernel's ``stop`` for a verdict alone: each judged kind's limit plus
+        the verdicts' tolerance (the smallest where two constraints share a kind), past which
+        a candidate is infeasible whatever the rest of its step holds; +inf for the others."""
+        stop = np.full(physical_layout.N_KIND, np.inf)
+        for c in self.constraints:
+            stop[c.kind] = min(stop[c.kind], c.limit + self.tolerance)
+        return stop
+
+    @functools.cached_property
     def kinds(self) -> np.ndarray:
         """(C,) the constraints' kinds in the kernel."""
         return np.array([c.kind for c in self.constraints], dtype=np.int64)
@@ -554,28 +569,54 @@ def _pack_physical(problem: Problem) -> PhysicalInputs | None:
     )
 
 
-def _run_physical(inputs: PhysicalInputs, speed, S, z, gc_only: bool) -> np.ndarray | None:
-    """The physical kernel's output (K, N_OUT), or None where the numpy path must run."""
+def _run_physical(
+    inputs: PhysicalInputs, speed, S, z, gc_only: bool, stop: np.ndarray | None = None
+) -> np.ndarray | None:
+    """The physical kernel's output (K, N_OUT), or None where the numpy path must run
+    (``stop``: the kernel's thresholds, default :attr:`PhysicalInputs.never_stop`)."""
     kernel = physical_layout
     cands = _candidates(speed, S, z)
     if cands is None:
         return None
     S, z = cands
     out = np.empty((S.shape[0], kernel.N_OUT))
-    args = (float(speed), S, z, *inputs.arrays, inputs.regeneration, inputs.n_samples, gc_only)
+    stop = inputs.never_stop if stop is None else stop
+    args = (float(speed), S, z, *inputs.arrays, stop, inputs.regeneration, inputs.n_samples,
+            gc_only)  # fmt: skip
     _call("physical_compile_s", "physical", args, out)
     if out.size and out[:, kernel.STATUS].max() >= kernel.OUT_OF_RANGE:  # numpy path raises
         return None
     return out
 
 
+def fused_feasible_msr(problem: Problem, speed, S, z) -> np.ndarray | None:
+    """Problem.feasible_msr through the physical kernel, each pass ending where the candidate
+    is found infeasible; None where it does not apply (the paper's kernel included: its
+    infeasible candidates fail GC, which it judges before any other work)."""
+    if not _state["enabled"]:
+        return None
+    inputs = fused_inputs(problem)
+    if not isinstance(inputs, PhysicalInputs):
+        return None
+    out = _run_physical(inputs, speed, S, z, False, inputs.stop_when_infeasible)
+    if out is None:
+        return None
+    scores = _physical_outputs(inputs, S, z, out)  # STOPPED: no motion, infeasible
+    return np.where(scores.feasible, scores.msr, np.inf)
+
+
 def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> Scores | None:
     """Problem.score of the physical model through its kernel (None: the numpy path runs)."""
-    from gaitplan.scoring.results import NamedRows, Scores
-
     out = _run_physical(inputs, speed, S, z, False)
     if out is None:
         return None
+    return _physical_outputs(inputs, S, z, out)
+
+
+def _physical_outputs(inputs: PhysicalInputs, S, z, out: np.ndarray) -> Scores:
+    """The scores in the physical kernel's output ``out``."""
+    from gaitplan.scoring.results import NamedRows, Scores
+
     kr = physical_layout
     status = out[:, kr.STATUS]
     motion = status == kr.OK

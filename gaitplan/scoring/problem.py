@@ -72,7 +72,7 @@ from gaitplan.scoring.energy import (
     step_energy,
     supply_power,
 )
-from gaitplan.scoring.fused import fused_reach_margin, fused_scores
+from gaitplan.scoring.fused import fused_feasible_msr, fused_reach_margin, fused_scores
 from gaitplan.scoring.limits import LIMIT_NAMES, joint_limits, joint_report
 from gaitplan.scoring.options import ModelOptions
 from gaitplan.scoring.results import ConstraintSummary, EvalResult, Scores
@@ -583,6 +583,19 @@ class Problem:
         if fused is not None:
             return fused
         return self._run(self._gaits(speed, S, z)).scores
+
+    def feasible_msr(self, speed: float, S, z) -> np.ndarray:
+        """J of K candidates at one speed where they are feasible, +inf elsewhere; (K,).
+
+        What :meth:`score` gives as ``np.where(feasible, msr, inf)``, for a search that needs
+        no more: the compiled physical scorer ends an infeasible candidate's pass at the
+        first sample that rules it out.
+        """
+        fused = fused_feasible_msr(self, speed, S, z)
+        if fused is not None:
+            return fused
+        s = self.score(speed, S, z)
+        return np.where(s.feasible, s.msr, np.inf)
 
     def evaluate(self, speed: float, step_length: float, com_height: float) -> EvalResult:
         """One candidate with its sampled trajectories and per-joint energies.

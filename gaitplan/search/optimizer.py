@@ -144,7 +144,8 @@ class _Objective:
     the searches read of them.
 
     :meth:`msr` (J where feasible, else inf: all the pattern search and the walk along the
-    reach need) scores a candidate once: the pattern search's stencils overlap (a move's
+    reach need, from :meth:`Problem.feasible_msr`, which may end an infeasible candidate's
+    pass early) scores a candidate once: the pattern search's stencils overlap (a move's
     opposite neighbour is the point it came from, and others coincide to the bit), and a
     candidate's scores do not depend on the batch it is scored in. ``n`` counts the
     candidates actually scored.
@@ -174,8 +175,15 @@ class _Objective:
         S, z = np.asarray(S, dtype=float).tolist(), np.asarray(z, dtype=float).tolist()
         keys = list(zip(S, z, strict=True))
         new = [k for k in dict.fromkeys(keys) if k not in self._msr]
+        if new and len(self._msr) + len(new) > self.MEMO_SIZE:
+            self._msr.clear()
+            new = list(dict.fromkeys(keys))
         if new:
-            self.score(np.array([k[0] for k in new]), np.array([k[1] for k in new]))
+            self.n += len(new)
+            m = self.problem.feasible_msr(
+                self.speed, np.array([k[0] for k in new]), np.array([k[1] for k in new])
+            )
+            self._msr.update(zip(new, m.tolist(), strict=True))
         return np.array([self._msr[k] for k in keys])
 
 
