@@ -235,6 +235,19 @@ def _grid(bnd, n, t, seg):
     Fills t and seg (length n + 2 (N_BOUND - 2)); ties ordered by segment, then
     uniform before boundary (the numpy path's two stable argsorts).
     """
+    _grid_impl(bnd, n, t, seg, seg, False)
+
+
+@nb.njit(cache=True, inline="always")
+def _grid_kind(bnd, n, t, seg, kind):
+    """:func:`_grid`, and in kind what each sample is: iu >= 1 for the iu-th uniform time,
+    -1 - j for the boundary bnd[j] (the sample loop takes its exponentials from tables)."""
+    _grid_impl(bnd, n, t, seg, kind, True)
+
+
+@nb.njit(cache=True, inline="always")
+def _grid_impl(bnd, n, t, seg, kind, with_kind):
+    """The merge of :func:`_grid` (kind written only where with_kind, a constant)."""
     nb_ = _N_BOUND
     t0 = bnd[0]
     span = bnd[nb_ - 1] - bnd[0]
@@ -268,13 +281,94 @@ def _grid(bnd, n, t, seg):
         if take_u:
             t[o] = tu
             seg[o] = su
+            if with_kind:
+                kind[o] = iu
             iu += 1
             have_u = False
         else:
             t[o] = tb
             seg[o] = ib // 2
+            if with_kind:
+                kind[o] = -1 - (ib + 1) // 2
             ib += 1
         o += 1
+
+
+#: Layout of the per-candidate tables of the sample loop (``pre``, :func:`_tables`).
+_P_XF, _P_XFI, _P_EB, _P_IEB, _P_CB, _P_SB = 0, 5, 10, 16, 22, 28
+_P_E1, _P_IE1, _P_R, _P_IR, _P_C1, _P_S1, _P_CD, _P_SD = 34, 35, 36, 37, 38, 39, 40, 41
+#: ... and the same 8 for the reach's bracketing grid.
+_P_G = 42
+_N_PRE = 50
+
+
+@nb.njit(cache=True, inline="always")
+def _tables(tab, bnd, om, t_ss, n, pre):
+    """The exponentials and the swing's sin, cos the sample loops need, per candidate.
+
+    On the uniform times t_i = t0 + (i / (n - 1)) span of :func:`_grid`, exp(om t_i) =
+    exp(om t_1) R^(i - 1) with R = exp(om span / (n - 1)), and (cos, sin)(k t_i), k = pi /
+    T_ss, advance by a rotation through k span / (n - 1): the loop multiplies instead of
+    calling exp and sincos (the recurrences drift by about one ulp a step: 1e-14 relative
+    over a step's 64 samples). At the boundaries they are evaluated directly. The x formula
+    needs exp(om (t - t0_seg)) = exp(om t) exp(-om t0_seg): xf, xfi are exp(-+om t0_seg).
+    """
+    for j in range(_N_SEG):
+        pre[_P_XF + j] = math.exp(-om * tab[0, j])
+        pre[_P_XFI + j] = math.exp(om * tab[0, j])
+    k = math.pi / t_ss
+    for j in range(_N_BOUND):
+        e = math.exp(om * bnd[j])
+        pre[_P_EB + j] = e
+        pre[_P_IEB + j] = 1.0 / e
+        u = k * bnd[j]
+        pre[_P_CB + j] = math.cos(u)
+        pre[_P_SB + j] = math.sin(u)
+    _uniform_tables(bnd, om, k, n, pre, _P_E1)
+    _uniform_tables(bnd, om, k, _N_BRACKET, pre, _P_G)
+
+
+@nb.njit(cache=True, inline="always")
+def _uniform_tables(bnd, om, k, n, pre, at):
+    """The recurrences of :func:`_tables` on n uniform times into pre[at : at + 8]:
+    exp(+-om t_1), exp(+-om dt), (cos, sin)(k t_1), (cos, sin)(k dt)."""
+    span = bnd[_N_BOUND - 1] - bnd[0]
+    t1 = bnd[0] + (1 * (1.0 / (n - 1))) * span
+    step = (1.0 / (n - 1)) * span
+    e = math.exp(om * t1)
+    pre[at] = e
+    pre[at + 1] = 1.0 / e
+    e = math.exp(om * step)
+    pre[at + 2] = e
+    pre[at + 3] = 1.0 / e
+    pre[at + 4] = math.cos(k * t1)
+    pre[at + 5] = math.sin(k * t1)
+    pre[at + 6] = math.cos(k * step)
+    pre[at + 7] = math.sin(k * step)
+
+
+@nb.njit(cache=True, inline="always")
+def _state_e(tab, om, t, seg, ex, iex, ey, iey):
+    """:func:`_state` given its exponentials: ex, iex = exp(+-om (t - t0_seg)) for x and
+    ey, iey = exp(+-om t) for y; returns (x, y, xd, yd, xdd, ydd, p, q)."""
+    w2 = om * om
+    tau = t - tab[0, seg]
+    b = tab[2, seg]
+    p = b * tau + tab[1, seg]
+    c2 = tab[3, seg]
+    xs = (ex - iex) * c2
+    x = p + xs
+    xdd = xs * w2
+    xd = (ex + iex) * c2 * om + b
+    tau = t - tab[4, seg]
+    b = tab[6, seg]
+    q = b * tau + tab[5, seg]
+    d2 = tab[7, seg]
+    yc = (ey + iey) * d2
+    y = q + yc
+    ydd = yc * w2
+    yd = (ey - iey) * d2 * om + b
+    return x, y, xd, yd, xdd, ydd, p, q
 
 
 @nb.njit(cache=True, inline="always")
@@ -285,23 +379,32 @@ def _phase(seg):
 @nb.njit(cache=True, inline="always")
 def _dd(st, sw, sole, off, swing, zc):
     """(f, g, g') of one leg from the COM state st and the swing sole sw at one time."""
+    return _dd_v(
+        st[0], st[1], st[2], st[3], st[4], st[5],
+        sw[0], sw[1], sw[2], sw[3], sw[4], sw[5], sole, off, swing, zc,
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
+def _dd_v(x, y, xd, yd, xdd, ydd, s0, s1, s2, s3, s4, s5, sole, off, swing, zc):
+    """:func:`_dd` from the values of st (x .. ydd) and sw (s0 .. s5)."""
     if swing:
-        dx = sw[0] + off[0] - st[0]
-        dz = sw[1] + off[2] - zc
-        vx = sw[2] - st[2]
-        vz = sw[3]
-        ax = sw[4] - st[4]
-        az = sw[5]
+        dx = s0 + off[0] - x
+        dz = s1 + off[2] - zc
+        vx = s2 - xd
+        vz = s3
+        ax = s4 - xdd
+        az = s5
     else:
-        dx = sole[0] + off[0] - st[0]
+        dx = sole[0] + off[0] - x
         dz = sole[2] + off[2] - zc
-        vx = -st[2]
+        vx = -xd
         vz = 0.0
-        ax = -st[4]
+        ax = -xdd
         az = 0.0
-    dy = sole[1] + off[1] - st[1]
-    vy = -st[3]
-    ay = -st[5]
+    dy = sole[1] + off[1] - y
+    vy = -yd
+    ay = -ydd
     f = dx * dx + dy * dy + dz * dz
     g = dx * vx + dy * vy + dz * vz
     gp = vx * vx + vy * vy + vz * vz + dx * ax + dy * ay + dz * az
@@ -324,6 +427,73 @@ def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
             fgg[leg, 0, i] = f
             fgg[leg, 1, i] = g
             fgg[leg, 2, i] = gp
+    _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res)
+
+
+@nb.njit(cache=True, inline="always")
+def _reach_grid_e(tab, om, S, C, t_ss, zc, tg, sg, kg, pre, soles, offs, fgg):
+    """The grid pass of :func:`_reach` (f, g, g' of both legs into fgg) with the
+    exponentials and the swing's sin, cos from :func:`_tables` (pre; the grid's kinds kg
+    from :func:`_grid_kind`, its uniform recurrences at _P_G)."""
+    e_u = pre[_P_G + 0]
+    ie_u = pre[_P_G + 1]
+    r_u = pre[_P_G + 2]
+    ir_u = pre[_P_G + 3]
+    c_u = pre[_P_G + 4]
+    s_u = pre[_P_G + 5]
+    cd = pre[_P_G + 6]
+    sd = pre[_P_G + 7]
+    k = math.pi / t_ss
+    kx = math.pi * S / t_ss  # _swing's factors, in its order of operations
+    kz = -(2.0 * math.pi * C / t_ss)
+    kxx = -S * k * k
+    kzz = -2.0 * C * k * k
+    for i in range(tg.shape[0]):
+        t = tg[i]
+        seg = sg[i]
+        kd = kg[i]
+        if kd >= 0:
+            ey = e_u
+            iey = ie_u
+            cu = c_u
+            su = s_u
+            e_u *= r_u
+            ie_u *= ir_u
+            c_u, s_u = c_u * cd - s_u * sd, s_u * cd + c_u * sd
+        else:
+            ey = pre[_P_EB - 1 - kd]
+            iey = pre[_P_IEB - 1 - kd]
+            cu = pre[_P_CB - 1 - kd]
+            su = pre[_P_SB - 1 - kd]
+        x, y, xd, yd, xdd, ydd, _, _ = _state_e(
+            tab, om, t, seg, ey * pre[_P_XF + seg], iey * pre[_P_XFI + seg], ey, iey
+        )
+        ph = _phase(seg)
+        if ph == 1:
+            w0 = su * S
+            w1 = cu * cu * C
+            w2 = cu * kx
+            w3 = su * cu * kz
+            w4 = kxx * su
+            w5 = kzz * (2.0 * cu * cu - 1.0)
+        else:
+            w0 = -S if ph == 0 else S
+            w1 = w2 = w3 = w4 = w5 = 0.0
+        for leg in range(2):
+            f, g, gp = _dd_v(
+                x, y, xd, yd, xdd, ydd, w0, w1, w2, w3, w4, w5,
+                soles[leg], offs[leg], leg == 1, zc,
+            )  # fmt: skip
+            fgg[leg, 0, i] = f
+            fgg[leg, 1, i] = g
+            fgg[leg, 2, i] = gp
+
+
+@nb.njit(cache=True, inline="always")
+def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
+    """:func:`_reach` after its grid pass (fgg filled): the extremes of |d| on the grid and
+    at the roots of d . d' between its points, into res."""
+    n = tg.shape[0]
     tol = _T_RTOL * T
     for leg in range(2):
         sole = soles[leg]
@@ -433,26 +603,68 @@ def _hull_sdf(px, py, S, W, hx, hy):
 
 
 @nb.njit(cache=True, inline="always")
-def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen, qlim):
-    """(summed motor power [W], largest excursion of a joint angle beyond its range [rad])
-    of one leg (closed form, robot/kinematics.py); (NaN, NaN) if unreachable.
+def _hull_prep(S, W, hx, hy, hull):
+    """The DSP hull's edges for :func:`_hull_sdf_pre` into hull (6, 5): per edge its start
+    (x0, y0), its vector (ex, ey) and 1 / |e|^2 (1 where the edge is degenerate), as
+    :func:`_hull_sdf` computes them at every sample."""
+    ax = -S
+    ay = -0.5 * W
+    bx = 0.0
+    by = 0.5 * W
+    vx = (ax + hx, bx + hx, bx + hx, bx - hx, ax - hx, ax - hx)
+    vy = (ay - hy, by - hy, by + hy, by + hy, ay + hy, ay - hy)
+    for i in range(6):
+        x0 = vx[i]
+        y0 = vy[i]
+        ex = vx[(i + 1) % 6] - x0
+        ey = vy[(i + 1) % 6] - y0
+        len2 = ex * ex + ey * ey
+        hull[i, 0] = x0
+        hull[i, 1] = y0
+        hull[i, 2] = ex
+        hull[i, 3] = ey
+        hull[i, 4] = 1.0 / (len2 if len2 > 0 else 1.0)
 
-    geo: (L1, L2, r_h x, y, z); coef (3, 6): a, b, c of the leg's joints, trunk to foot;
-    qlim (19,): the joints' signs (6), lower (6) and upper (6) bounds [rad] (-inf, +inf:
-    none), and the knee-backward flag.
+
+@nb.njit(cache=True, inline="always")
+def _hull_sdf_pre(px, py, hull):
+    """:func:`_hull_sdf` with the edges of :func:`_hull_prep`: one sqrt (of the least
+    squared distance; sqrt is monotone, so this is the least distance) and no division."""
+    d2 = np.inf
+    inside = True
+    for i in range(6):
+        ex = hull[i, 2]
+        ey = hull[i, 3]
+        rx = px - hull[i, 0]
+        ry = py - hull[i, 1]
+        u = min(max((rx * ex + ry * ey) * hull[i, 4], 0.0), 1.0)
+        fx = rx - u * ex
+        fy = ry - u * ey
+        d2 = min(d2, fx * fx + fy * fy)
+        inside = inside and ex * ry - ey * rx >= 0.0
+    d = math.sqrt(d2)
+    return -d if inside else d
+
+
+@nb.njit(cache=True, inline="always")
+def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, cf, floor):
+    """Summed motor power [W] of one leg (closed form, robot/kinematics.py's _fast_motion,
+    theta1 = 0), and what its joint angles are computed from: (power, s2, c2, Y, X, c4, s3,
+    sin phi, cos phi) with theta2 = atan2(s2, c2), theta3 = atan2(Y, X), theta4 = acos(c4),
+    phi = theta3 + theta4 (sin, cos by the sum formulas) and sin theta3 = s3.
+
+    d: the trunk COM relative to the ankle, v its velocity, f the leg's force; geo: the
+    leg's (L1, L2, r_h x, y, z, L1^2 + L2^2, 1 / (2 L1 L2), L1 L2, -1 / (L1 L2), L2^2);
+    cf: a (6), b (6), c (6) of its joints, trunk to foot; floor: 0 without regeneration
+    (negative powers count zero), else -inf. Out of reach (|c4| > 1) sqrt(1 - c4^2) is
+    NaN, and so is the power (the caller stops there).
     """
-    L1 = geo[0]
-    L2 = geo[1]
-    hx = geo[2]
-    hy = geo[3]
-    hz = geo[4]
+    L1, L2, hx, hy, hz, l2sum, i2l, l12, m12, l22 = geo
     r2 = d1 * d1 + d2 * d2
     r = math.sqrt(r2)
     D2 = d0 * d0 + r2
-    c4 = (D2 - (L1 * L1 + L2 * L2)) * (1.0 / (2.0 * L1 * L2))
-    if abs(c4) > 1.0:
-        return np.nan, np.nan
-    s4 = math.sqrt(1.0 - c4 * c4)
+    c4 = (D2 - l2sum) * i2l
+    s4 = math.sqrt(1.0 - c4 * c4)  # NaN where |c4| > 1: the leg cannot reach
     ir = 1.0 / r
     c2 = -(d2 * ir)
     s2 = d1 * ir
@@ -461,51 +673,199 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, coef, regen, qlim):
     Y = -(d0 * k1 + r * k2)
     X = r * k1 - d0 * k2
     iD2 = 1.0 / D2
-    # Joint angles as robot/kinematics.py's _fast_motion (theta1 = 0), then q = sign theta.
-    th2 = math.atan2(s2, c2)
-    th3 = math.atan2(Y, X)
-    th4 = math.acos(c4)
-    ths = (0.0, th2, th3, th4, -(th3 + th4), -th2)
-    excess = -np.inf
-    for i in range(6):
-        qi = qlim[i] * ths[i]
-        e_i = max(qi - qlim[12 + i], qlim[6 + i] - qi)
-        if e_i > excess:
-            excess = e_i
-    s3 = Y * iD2
+    s3 = Y * iD2  # |(X, Y)| = D2: (c3, s3) = (cos, sin) theta3
     c3 = X * iD2
-    qd1 = (d1 * v2 - d2 * v1) / r2
+    qd1 = (d1 * v2 - d2 * v1) * (ir * ir)
     rd = (d1 * v1 + d2 * v2) * ir
     a = rd * r + d0 * v0
-    qd3 = a / s4 * (-1.0 / (L1 * L2))
+    qd3 = a / s4 * m12
     a = rd * d0 - r * v0
-    a -= (c4 * (L1 * L2) + L2 * L2) * qd3
+    a -= (c4 * l12 + l22) * qd3
     qd2 = a * iD2
     qd4 = -(qd2 + qd3)
     qd5 = -qd1
+    # tau = J^T F. Joints 2-4 (pitch axis (0, c2, s2) after the roll) carry -(k x F) . axis
+    # = -k . g about a point k of the leg, g = axis x F: the hip r_h, the knee r_h + L1
+    # (s3, -c3 s2, c3 c2) and the ankle r_h - d. With c2^2 + s2^2 = 1 and
+    # d1 s2 - d2 c2 = r the knee's and ankle's torques follow from the hip's.
+    gx = s2 * f1 - c2 * f2
+    gy = -(s2 * f0)
+    gz = c2 * f0
     t0 = f0 * hy - f1 * hx
     t1 = f1 * hz - f2 * hy
-    t2 = -((hz * f0 - hx * f2) * c2 + (hx * f1 - hy * f0) * s2)
-    kx = s3 * L1 + hx
-    ky = -(c3 * s2) * L1 + hy
-    kz = c3 * c2 * L1 + hz
-    t3 = -((kz * f0 - kx * f2) * c2 + (kx * f1 - ky * f0) * s2)
-    kx = hx - d0
-    ky = hy - d1
-    kz = hz - d2
-    t4 = -((kz * f0 - kx * f2) * c2 + (kx * f1 - ky * f0) * s2)
-    t5 = kz * f1 - ky * f2
-    taus = (t0, t1, t2, t3, t4, t5)
-    qds = (0.0, qd1, qd2, qd3, qd4, qd5)
-    total = 0.0
-    for i in range(6):
-        tq = taus[i]
-        w = qds[i]
-        p = coef[0, i] * tq * tq + coef[1, i] * tq * w + coef[2, i] * w * w
-        if not regen and p < 0.0:
-            p = 0.0
-        total += p
-    return total, excess
+    t2 = -(hx * gx + hy * gy + hz * gz)
+    t3 = t2 - L1 * (s3 * gx + c3 * f0)
+    t4 = t2 + (d0 * gx - f0 * r)
+    t5 = (hz - d2) * f1 - (hy - d1) * f2
+    # joint 0 does not move (qd0 = 0): only its a tau^2 term
+    p = cf[0] * t0 * t0
+    total = 0.0 if p < floor else p
+    total += _motor(cf[1], cf[7], cf[13], t1, qd1, floor)
+    total += _motor(cf[2], cf[8], cf[14], t2, qd2, floor)
+    total += _motor(cf[3], cf[9], cf[15], t3, qd3, floor)
+    total += _motor(cf[4], cf[10], cf[16], t4, qd4, floor)
+    total += _motor(cf[5], cf[11], cf[17], t5, qd5, floor)
+    sphi = s3 * c4 + c3 * s4
+    cphi = c3 * c4 - s3 * s4
+    return total, s2, c2, Y, X, c4, s3, sphi, cphi
+
+
+@nb.njit(cache=True, inline="always")
+def _motor(a, b, c, tq, w, floor):
+    """Motor power a tau^2 + b tau qd + c qd^2 of a joint, zero below floor (0 or -inf;
+    NaN stays NaN)."""
+    p = a * tq * tq + b * tq * w + c * w * w
+    return 0.0 if p < floor else p
+
+
+@nb.njit(cache=True, inline="always")
+def _leg_geo(geo):
+    """The constants of one leg for :func:`_leg_power` from geo (L1, L2, r_h x, y, z)."""
+    L1 = geo[0]
+    L2 = geo[1]
+    return (
+        L1, L2, geo[2], geo[3], geo[4],
+        L1 * L1 + L2 * L2, 1.0 / (2.0 * L1 * L2), L1 * L2, -1.0 / (L1 * L2), L2 * L2,
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
+def _leg_coef(c):
+    """A leg's a (6), b (6), c (6) from its (3, 6) coefficients, as one tuple."""
+    return (
+        c[0, 0], c[0, 1], c[0, 2], c[0, 3], c[0, 4], c[0, 5],
+        c[1, 0], c[1, 1], c[1, 2], c[1, 3], c[1, 4], c[1, 5],
+        c[2, 0], c[2, 1], c[2, 2], c[2, 3], c[2, 4], c[2, 5],
+    )  # fmt: skip
+
+
+#: Angle trackers (``trk``): per leg (stride _TRK_LEG) and angle k (theta2, theta3, theta4,
+#: phi; stride 10) the largest then the smallest value of a monotone surrogate of the
+#: angle, each with (value, time, three numbers the angle is computed from); then
+#: (_TRK_EXACT on) the same for the angles themselves at samples where a surrogate does
+#: not apply (computed there with atan2).
+_TRK_LEG = 40
+_TRK_EXACT = 80
+_N_TRK = 160
+
+
+@nb.njit(cache=True, inline="always")
+def _track(trk, o, v, t, a, b, c):
+    """Record (v, t, a, b, c) at trk[o] if v is the largest so far, at trk[o + 5] if the
+    smallest (first time on ties; NaN never)."""
+    if v > trk[o]:
+        trk[o] = v
+        trk[o + 1] = t
+        trk[o + 2] = a
+        trk[o + 3] = b
+        trk[o + 4] = c
+    if v < trk[o + 5]:
+        trk[o + 5] = v
+        trk[o + 6] = t
+        trk[o + 7] = a
+        trk[o + 8] = b
+        trk[o + 9] = c
+
+
+@nb.njit(cache=True, inline="always")
+def _track_leg(trk, leg, t, s2, c2, Y, X, c4, s3, sphi, cphi):
+    """Track one leg's joint angles at time t by surrogates, without atan2 or acos.
+
+    theta2 = atan2(s2, c2) increases with s2 while c2 > 0 (|theta2| < pi/2), theta3 with
+    s3 while X > 0, theta4 = acos(c4) decreases with c4, phi = theta3 + theta4 increases
+    with sin phi while X > 0 and cos phi > 0 (then -pi/2 < phi < pi/2). The angles are
+    computed at the extremes only (:func:`_joint_excess`); elsewhere exactly, with atan2.
+    """
+    o = leg * _TRK_LEG
+    if c2 > 0.0:
+        _track(trk, o, s2, t, s2, c2, 0.0)
+    else:
+        _track(trk, _TRK_EXACT + o, math.atan2(s2, c2), t, 0.0, 0.0, 0.0)
+    _track(trk, o + 20, -c4, t, Y, X, c4)
+    if X > 0.0:
+        _track(trk, o + 10, s3, t, Y, X, c4)
+        if cphi > 0.0:
+            _track(trk, o + 30, sphi, t, Y, X, c4)
+        else:
+            _track(trk, _TRK_EXACT + o + 30, math.atan2(Y, X) + math.acos(c4), t, 0.0, 0.0, 0.0)
+    else:
+        th3 = math.atan2(Y, X)
+        _track(trk, _TRK_EXACT + o + 10, th3, t, 0.0, 0.0, 0.0)
+        _track(trk, _TRK_EXACT + o + 30, th3 + math.acos(c4), t, 0.0, 0.0, 0.0)
+
+
+@nb.njit(cache=True, inline="always")
+def _angle(trk, o, k):
+    """The angle k recorded at trk[o] (its surrogate's extreme), as the numpy path computes it."""
+    if k == 2:
+        return math.acos(trk[o + 4])
+    a = math.atan2(trk[o + 2], trk[o + 3])
+    return a + math.acos(trk[o + 4]) if k == 3 else a
+
+
+@nb.njit(cache=True, inline="always")
+def _pick(v, t, bv, bt, larger):
+    """The better of (v, t) and (bv, bt): the larger (or smaller) value, the earlier on ties."""
+    if (v > bv if larger else v < bv) or (v == bv and t < bt):
+        return v, t
+    return bv, bt
+
+
+@nb.njit(cache=True, inline="always")
+def _extreme(trk, o, k, side, t0):
+    """(angle, time) of angle k's largest (side 0) or smallest (side 1) value over the
+    samples, from its surrogate's and its exact tracker (o: the leg's and angle's slot)."""
+    larger = side == 0
+    s = o + 5 * side
+    v = -np.inf if larger else np.inf
+    t = t0
+    if trk[s] != v:  # the surrogate recorded a sample
+        v = _angle(trk, s, k)
+        t = trk[s + 1]
+    e = _TRK_EXACT + s
+    if trk[e] != (-np.inf if larger else np.inf):
+        v, t = _pick(trk[e], trk[e + 1], v, t, larger)
+    return v, t
+
+
+@nb.njit(cache=True, inline="always")
+def _joint_excess(trk, o, k, neg, sign, lo, up, t0):
+    """(largest excursion, time) beyond [lo, up] over the samples of joint angle
+    q = sign theta, theta = -angle k if neg else angle k (o: the leg's and angle's slot).
+    max over samples of q - up is max q - up exactly (rounding is monotone), and likewise
+    lo - min q."""
+    a_hi, t_hi = _extreme(trk, o, k, 0, t0)
+    a_lo, t_lo = _extreme(trk, o, k, 1, t0)
+    if neg:
+        a_hi, t_hi, a_lo, t_lo = -a_lo, t_lo, -a_hi, t_hi
+    if sign >= 0.0:
+        q_hi, tq_hi, q_lo, tq_lo = sign * a_hi, t_hi, sign * a_lo, t_lo
+    else:
+        q_hi, tq_hi, q_lo, tq_lo = sign * a_lo, t_lo, sign * a_hi, t_hi
+    return _pick(lo - q_lo, tq_lo, q_hi - up, tq_hi, True)
+
+
+@nb.njit(cache=True, inline="always")
+def _leg_excess(trk, leg, qlim, t0):
+    """(largest excursion of one leg's joint angles beyond their ranges over the samples,
+    its first time) as the numpy path's joint_position sees it; t0: the first sample's time.
+    qlim (19,): the joints' signs (6), lower (6) and upper (6) bounds."""
+    o = leg * _TRK_LEG
+    q0 = qlim[0] * 0.0  # joint 0 does not move
+    best = max(q0 - qlim[12], qlim[6] - q0)
+    bt = t0
+    # joints 1..5: theta2, theta3, theta4, -(theta3 + theta4), -theta2
+    v, t = _joint_excess(trk, o, 0, False, qlim[1], qlim[7], qlim[13], t0)
+    best, bt = _pick(v, t, best, bt, True)
+    v, t = _joint_excess(trk, o + 10, 1, False, qlim[2], qlim[8], qlim[14], t0)
+    best, bt = _pick(v, t, best, bt, True)
+    v, t = _joint_excess(trk, o + 20, 2, False, qlim[3], qlim[9], qlim[15], t0)
+    best, bt = _pick(v, t, best, bt, True)
+    v, t = _joint_excess(trk, o + 30, 3, True, qlim[4], qlim[10], qlim[16], t0)
+    best, bt = _pick(v, t, best, bt, True)
+    v, t = _joint_excess(trk, o, 0, True, qlim[5], qlim[11], qlim[17], t0)
+    best, bt = _pick(v, t, best, bt, True)
+    return best, bt
 
 
 @nb.njit(cache=True, inline="always")
@@ -517,7 +877,7 @@ def _view(buf, at, shape):
     return buf[at : at + size].reshape(shape), at + size
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
     """The loop of :func:`~gaitplan.kernels.paper_layout.score_batch` over its candidates,
     compiled without numba's reference counting: the views it takes per sample (of
@@ -548,8 +908,15 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
     offs, at = _view(work, at, (2, 3))
     fgg, at = _view(work, at, (2, 3, nbk))
     res, at = _view(work, at, (2, 4))
+    pre, at = _view(work, at, (_N_PRE,))
+    hull, at = _view(work, at, (6, 5))
+    trk, at = _view(work, at, (_N_TRK,))
     ss, iat = _view(iwork, 0, (n,))
     sg, iat = _view(iwork, iat, (nbk,))
+    ks, iat = _view(iwork, iat, (n,))
+    kg, iat = _view(iwork, iat, (nbk,))
+    li, at = _view(work, at, (2, n, 9))
+    la, at = _view(work, at, (2, n, 9))
     if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
         for k in range(S.shape[0]):
             out[k, STATUS] = INVALID
@@ -559,8 +926,11 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
     for leg in range(2):
         for a in range(3):
             offs[leg, a] = legs[leg, a]
-    geo_l = legs[0, 6:11]
-    geo_r = legs[1, 6:11]
+    floor = -np.inf if regen else 0.0  # motor powers below count zero
+    f2 = mass * grav
+    # the parts of the legs' d that do not change (the numpy path's order of additions)
+    dl1 = 0.5 * W + legs[0, 4]
+    dr1 = -0.5 * W + legs[1, 4]
     k_count = S.shape[0]
     for k in range(k_count):
         s = S[k]
@@ -579,8 +949,10 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
         t_ss = tab[8, 2]
         dxh = tab[8, 4]
         # GC: the analytic reach of both legs (longest, then shortest; left, then right).
-        _grid(bnd, _N_BRACKET, tg, sg)
-        _reach(tab, T, om, s, C, t_ss, z, tg, sg, soles, offs, st, sw, fgg, res)
+        _tables(tab, bnd, om, t_ss, n_samples, pre)
+        _grid_kind(bnd, _N_BRACKET, tg, sg, kg)
+        _reach_grid_e(tab, om, s, C, t_ss, z, tg, sg, kg, pre, soles, offs, fgg)
+        _reach_roots(tab, T, om, s, C, t_ss, z, tg, sg, soles, offs, st, sw, fgg, res)
         gc_w = -np.inf
         gc_t = 0.0
         for leg in range(2):
@@ -597,9 +969,12 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
         if gc_only:
             continue
         reach = gc_w <= lim[GEOMETRY] + tolerance
-        _grid(bnd, n_samples, ts, ss)
+        _grid_kind(bnd, n_samples, ts, ss, ks)
+        _hull_prep(s, W, hx_azr, hy_azr, hull)
+        for j in range(_N_TRK):  # the angle trackers: largest -inf, smallest +inf
+            trk[j] = -np.inf if j % 10 < 5 else np.inf
         zmp_w = -np.inf
-        fr_w = -np.inf
+        a2_w = -np.inf  # FFL tracks the squared acceleration (sqrt is monotone)
         yaw_w = -np.inf
         zmp_t = fr_t = yaw_t = 0.0
         e = 0.0
@@ -607,28 +982,51 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
         t_prev = 0.0
         ok_ik = True
         inv = 0.5 / dxh
-        q_w = -np.inf
-        q_t = ts[0]
-        q_leg0 = -np.inf
-        q_leg1 = -np.inf
+        dl2 = legs[0, 5] - z
+        kx = math.pi * s / t_ss  # the swing foot's speeds per (cos, sin) (_swing)
+        kz = -(2.0 * math.pi * C / t_ss)
+        # running exp(+-om t) and (cos, sin)(pi t / T_ss) on the uniform times (_tables)
+        e_u = pre[_P_E1]
+        ie_u = pre[_P_IE1]
+        r_u = pre[_P_R]
+        ir_u = pre[_P_IR]
+        c_u = pre[_P_C1]
+        s_u = pre[_P_S1]
+        cd = pre[_P_CD]
+        sd = pre[_P_SD]
         for i in range(n):
             t = ts[i]
             seg = ss[i]
+            kd = ks[i]
             ph = _phase(seg)
-            _state(tab, om, t, seg, st)
-            x, y, xd, yd, xdd, ydd, p, q = st[0], st[1], st[2], st[3], st[4], st[5], st[6], st[7]
+            if kd >= 0:  # the next uniform time
+                ey = e_u
+                iey = ie_u
+                cu = c_u
+                su = s_u
+                e_u *= r_u
+                ie_u *= ir_u
+                c_u, s_u = c_u * cd - s_u * sd, s_u * cd + c_u * sd
+            else:  # boundary -1 - kd
+                ey = pre[_P_EB - 1 - kd]
+                iey = pre[_P_IEB - 1 - kd]
+                cu = pre[_P_CB - 1 - kd]
+                su = pre[_P_SB - 1 - kd]
+            x, y, xd, yd, xdd, ydd, p, q = _state_e(
+                tab, om, t, seg, ey * pre[_P_XF + seg], iey * pre[_P_XFI + seg], ey, iey
+            )
             # SC
             if ph == 1:
                 d = _box_sdf(p, q - 0.5 * W, hx_azr, hy_azr)
             else:
-                d = _hull_sdf(-p if ph == 2 else p, q, s, W, hx_azr, hy_azr)
+                d = _hull_sdf_pre(-p if ph == 2 else p, q, hull)
             if d > zmp_w:
                 zmp_w = d
                 zmp_t = t
             # FFL
-            fr = math.sqrt(xdd * xdd + ydd * ydd) / grav
-            if fr > fr_w:
-                fr_w = fr
+            a2 = xdd * xdd + ydd * ydd
+            if a2 > a2_w:
+                a2_w = a2
                 fr_t = t
             # share and YML
             if ph == 0:
@@ -647,33 +1045,84 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
             if mz > yaw_w:
                 yaw_w = mz
                 yaw_t = t
-            if reach and ok_ik:
+            if reach:
+                # the legs' inputs of the IK pass: the COM relative to each ankle, its
+                # velocity and the leg's share of the force (the right leg swings)
+                if ph == 1:  # the swing sole (_swing): x, z and their rates
+                    swx = su * s
+                    swz = cu * cu * C
+                    swxd = cu * kx
+                    swzd = su * cu * kz
+                else:
+                    swx = -s if ph == 0 else s
+                    swz = 0.0
+                    swxd = 0.0
+                    swzd = 0.0
                 f0 = fsign * xdd
                 f1 = fsign * ydd
-                f2 = mass * grav
-                _swing(s, C, t_ss, t, ph, sw)
-                pl, el = _leg_power(
-                    legs[0, 3] - x, 0.5 * W + legs[0, 4] - y, legs[0, 5] - z,
-                    -xd, -yd, 0.0, w * f0, w * f1, w * f2, geo_l, coef[0], regen, qlims[0],
-                )  # fmt: skip
-                pr, er = _leg_power(
-                    sw[0] + legs[1, 3] - x, -0.5 * W + legs[1, 4] - y, sw[1] + legs[1, 5] - z,
-                    sw[2] - xd, -yd, sw[3], (1 - w) * f0, (1 - w) * f1, (1 - w) * f2,
-                    geo_r, coef[1], regen, qlims[1],
-                )  # fmt: skip
-                pw = pl + pr
-                q_leg0 = max(q_leg0, el)
-                q_leg1 = max(q_leg1, er)
-                e_q = max(el, er)
-                if e_q > q_w:
-                    q_w = e_q
-                    q_t = t
+                li[0, i, 0] = legs[0, 3] - x
+                li[0, i, 1] = dl1 - y
+                li[0, i, 2] = dl2
+                li[0, i, 3] = -xd
+                li[0, i, 4] = -yd
+                li[0, i, 5] = 0.0
+                li[0, i, 6] = w * f0
+                li[0, i, 7] = w * f1
+                li[0, i, 8] = w * f2
+                li[1, i, 0] = swx + legs[1, 3] - x
+                li[1, i, 1] = dr1 - y
+                li[1, i, 2] = swz + legs[1, 5] - z
+                li[1, i, 3] = swxd - xd
+                li[1, i, 4] = -yd
+                li[1, i, 5] = swzd
+                li[1, i, 6] = (1 - w) * f0
+                li[1, i, 7] = (1 - w) * f1
+                li[1, i, 8] = (1 - w) * f2
+        if reach:
+            # The IK pass, leg by leg (a loop of its own keeps its values in registers).
+            # Where a sample is out of reach the power is NaN and the motion fails: the
+            # numpy path stops there, and nothing computed after it is read.
+            for leg in range(2):
+                geo = _leg_geo(legs[leg, 6:11])
+                cf = _leg_coef(coef[leg])
+                lg = li[leg]
+                ag = la[leg]
+                for i in range(n):
+                    pw, s2, c2, Y, X, c4, s3, sphi, cphi = _leg_power(
+                        lg[i, 0], lg[i, 1], lg[i, 2], lg[i, 3], lg[i, 4], lg[i, 5],
+                        lg[i, 6], lg[i, 7], lg[i, 8], geo, cf, floor,
+                    )  # fmt: skip
+                    ag[i, 0] = pw
+                    ag[i, 1] = s2
+                    ag[i, 2] = c2
+                    ag[i, 3] = Y
+                    ag[i, 4] = X
+                    ag[i, 5] = c4
+                    ag[i, 6] = s3
+                    ag[i, 7] = sphi
+                    ag[i, 8] = cphi
+            for i in range(n):
+                t = ts[i]
+                pw = la[0, i, 0] + la[1, i, 0]
                 if not math.isfinite(pw):
                     ok_ik = False
+                    break
                 if i > 0:
                     e += 0.5 * (t - t_prev) * (pw + p_prev)
                 p_prev = pw
                 t_prev = t
+            if ok_ik and judge_q:
+                for leg in range(2):
+                    ag = la[leg]
+                    for i in range(n):
+                        _track_leg(
+                            trk, leg, ts[i], ag[i, 1], ag[i, 2], ag[i, 3], ag[i, 4],
+                            ag[i, 5], ag[i, 6], ag[i, 7], ag[i, 8],
+                        )  # fmt: skip
+        fr_w = math.sqrt(a2_w) / grav if a2_w >= 0.0 else -np.inf
+        q_leg0, t_leg0 = _leg_excess(trk, 0, qlims[0], ts[0])
+        q_leg1, t_leg1 = _leg_excess(trk, 1, qlims[1], ts[0])
+        q_w, q_t = _pick(q_leg1, t_leg1, q_leg0, t_leg0, True)
         out[k, WORST + ZMP] = zmp_w
         out[k, TIME + ZMP] = zmp_t
         out[k, WORST + FRICTION] = fr_w

@@ -27,8 +27,9 @@ _N_SEG = 5
 _N_BOUND = 6
 #: Uniform samples of the reach's bracketing grid (GC).
 _N_BRACKET = 24
-#: The scratch of fixed size (floats): st, sw, soles, offs, res.
-_WORK_FIXED = 34
+#: The scratch of fixed size (floats): st, sw, soles, offs, res (34); the sample loop's
+#: tables (50), the DSP hull's edges (30) and the joint angles' trackers (160).
+_WORK_FIXED = 274
 
 F8, B1, I8 = np.dtype(np.float64), np.dtype(np.bool_), np.dtype(np.int64)
 #: The arguments both kernels' loops begin with: (name, dtype, rank; 0 a scalar).
@@ -75,6 +76,6 @@ def score_batch(score_all, V, S, zc, params, regen, n_samples, gc_only, out) -> 
     are computed.
     """
     n, nbk = sample_counts(n_samples)
-    work = np.zeros(9 * _N_SEG + _N_BOUND + n + 7 * nbk + _WORK_FIXED)
-    iwork = np.zeros(n + nbk, dtype=np.int64)
+    work = np.zeros(9 * _N_SEG + _N_BOUND + 37 * n + 7 * nbk + _WORK_FIXED)
+    iwork = np.zeros(2 * (n + nbk), dtype=np.int64)
     score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork)
