@@ -209,6 +209,27 @@ def test_the_module_path_follows_the_sources(tmp_path, monkeypatch):
     assert aot.module_path("paper") != before["paper"]
 
 
+def test_each_cpu_keeps_its_own_module_in_a_shared_cache(tmp_path, monkeypatch):
+    """The module is compiled for this machine's CPU, so its folder names the CPU; a build
+    removes this CPU's earlier builds (and those named before the key) but never the module
+    another CPU sharing the cache built."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    key = aot.cpu_key()
+    assert key == "generic" or len(key) == 12
+    keep = aot.module_path("paper").parent
+    assert keep.name.startswith(f"paper-{key}-")
+    root = keep.parent
+    other_cpu = root / ("paper-000000000000-" + "a" * 24)
+    earlier = root / (f"paper-{key}-" + "b" * 24)
+    legacy = root / ("paper-" + "c" * 24)
+    physical = root / (f"physical-{key}-" + "d" * 24)
+    for folder in (keep, other_cpu, earlier, legacy, physical):
+        folder.mkdir(parents=True)
+    aot._prune("paper", keep=keep)
+    assert keep.exists() and other_cpu.exists() and physical.exists()
+    assert not earlier.exists() and not legacy.exists()
+
+
 def test_a_process_that_scores_through_the_module_never_imports_numba_or_scipy():
     """The point of the build: a fresh process scoring both models loads the modules and
     imports neither numba nor SciPy (numba's JIT imports SciPy to find a BLAS)."""
