@@ -181,6 +181,34 @@ def test_a_cache_folder_that_cannot_be_written_falls_back_to_the_jit(
     assert blocker.read_text() == ""
 
 
+def test_no_home_folder_to_cache_in_falls_back_to_the_jit(problems, monkeypatch):
+    """Where the cache would go below the home folder and none can be found (Path.home()
+    raises RuntimeError), the JIT scores, without an exception."""
+    import importlib
+    from pathlib import Path
+
+    def no_home():
+        raise RuntimeError("Could not determine home directory.")
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr(aot, "_HERE", Path("/proc/no-such-folder"))  # not writable
+    monkeypatch.setattr(Path, "home", staticmethod(no_home))
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    aot.entry.cache_clear()
+    kernels.scorer.cache_clear()
+    try:
+        assert aot.entry("paper") is None
+        monkeypatch.undo()  # the JIT's own cache where it was
+        scores = problems["paper/paper"].score(0.4, [0.2, 0.3], [0.7, 0.7])
+        assert kernels.scorer("paper").args == (
+            importlib.import_module("gaitplan.kernels.paper")._score_all,
+        )
+    finally:
+        aot.entry.cache_clear()
+        kernels.scorer.cache_clear()
+    assert np.isfinite(scores.msr).all()
+
+
 def test_gaitplan_aot_0_runs_the_jit(fresh_cache, monkeypatch):
     """GAITPLAN_AOT=0: no build, nothing written to the cache, the JIT's dispatcher runs."""
     import importlib

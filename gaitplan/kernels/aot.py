@@ -139,8 +139,8 @@ def entry(model: str):
         return None
     try:
         path = module_path(model)
-    except (OSError, importlib.metadata.PackageNotFoundError):
-        return None
+    except (OSError, RuntimeError, importlib.metadata.PackageNotFoundError):
+        return None  # (RuntimeError: Path.home() where no home folder can be found)
     failed = path.parent / "failed.txt"
     if not path.exists():
         if failed.exists():
