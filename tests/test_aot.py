@@ -209,6 +209,18 @@ def test_no_home_folder_to_cache_in_falls_back_to_the_jit(problems, monkeypatch)
     assert np.isfinite(scores.msr).all()
 
 
+def test_a_killed_builds_scratch_is_removed_by_the_next_build(tmp_path):
+    """A build killed mid-way (SIGKILL) leaves its scratch folder; the next build in that
+    folder removes it once it is older than any running build's, and leaves a young one."""
+    old, young = tmp_path / ".build-old", tmp_path / ".build-young"
+    for folder in (old, young):
+        (folder / "pycc").mkdir(parents=True)
+    then = os.stat(old).st_mtime - aot.STALE_BUILD_S - 60
+    os.utime(old, (then, then))
+    aot._remove_stale_builds(tmp_path)
+    assert not old.exists() and young.exists()
+
+
 def test_gaitplan_aot_0_runs_the_jit(fresh_cache, monkeypatch):
     """GAITPLAN_AOT=0: no build, nothing written to the cache, the JIT's dispatcher runs."""
     import importlib

@@ -40,6 +40,7 @@ import sys
 import sysconfig
 import tempfile
 import threading
+import time
 import warnings
 from pathlib import Path
 
@@ -224,9 +225,26 @@ def build(model: str, path: Path) -> str | None:
         return _build(model, path)
 
 
+#: A build's scratch folder older than this [s] is left by a killed process.
+STALE_BUILD_S = 3600.0
+
+
+def _remove_stale_builds(folder: Path) -> None:
+    """Remove the scratch folders (``.build-*``) that killed builds left in ``folder``
+    (a running build's is younger than :data:`STALE_BUILD_S`)."""
+    now = time.time()
+    for stale in folder.glob(".build-*"):
+        try:
+            if now - stale.stat().st_mtime > STALE_BUILD_S:
+                shutil.rmtree(stale, ignore_errors=True)
+        except OSError:
+            pass
+
+
 def _build(model: str, path: Path) -> str | None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
+        _remove_stale_builds(path.parent)
         tmp = Path(tempfile.mkdtemp(prefix=".build-", dir=path.parent))
     except OSError as exc:
         return f"cannot write the cache folder {path.parent} ({exc.strerror or exc})"
