@@ -327,11 +327,34 @@ def _link_coms(leg, com, R, p, c):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _rxry(s2, c2, sb, cb, v0, v1, v2):
+    """Rx(t2) Ry(b) v from the sines and cosines (b = 0: sb = 0, cb = 1, Rx(t2) v)."""
+    u0 = cb * v0 + sb * v2
+    u2 = cb * v2 - sb * v0
+    return u0, c2 * v1 - s2 * u2, s2 * v1 + c2 * u2
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _put_rxry(R, i, s2, c2, sb, cb):
+    """R[i] = Rx(t2) Ry(b), every entry written."""
+    R[i, 0, 0] = cb
+    R[i, 0, 1] = 0.0
+    R[i, 0, 2] = sb
+    R[i, 1, 0] = s2 * sb
+    R[i, 1, 1] = c2
+    R[i, 1, 2] = -s2 * cb
+    R[i, 2, 0] = -c2 * sb
+    R[i, 2, 1] = s2
+    R[i, 2, 2] = c2 * cb
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
     """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
     axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
     = 0 = theta_2 + theta_6 the links' frames are I, Rx(t2), Rx(t2) Ry(t3),
-    Rx(t2) Ry(t3 + t4), Rx(t2), I."""
+    Rx(t2) Ry(t3 + t4), Rx(t2), I. The products with them are written out (:func:`_rxry`,
+    the sines and cosines held in locals) instead of dense 3x3 ones read back from R."""
     s2 = sc[0, 1]
     c2 = sc[1, 1]
     s3 = sc[0, 2]
@@ -340,47 +363,53 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
     c4 = sc[1, 3]
     s34 = s3 * c4 + c3 * s4
     c34 = c3 * c4 - s3 * s4
+    # link i's rotation Rx(t2 if 1 <= i <= 4 else 0) Ry(b_i): (s_x, c_x, s_b, c_b) per link
+    psx = psb = 0.0  # the previous link's
+    pcx = pcb = 1.0
+    p0 = p1 = p2 = 0.0
     for i in range(6):
-        for a in range(3):
-            for b in range(3):
-                R[i, a, b] = 0.0
-    for i in (0, 5):
-        R[i, 0, 0] = R[i, 1, 1] = R[i, 2, 2] = 1.0
-    for i in (1, 4):
-        R[i, 0, 0] = 1.0
-        R[i, 1, 1] = c2
-        R[i, 1, 2] = -s2
-        R[i, 2, 1] = s2
-        R[i, 2, 2] = c2
-    for i in (2, 3):
-        sb = s3 if i == 2 else s34
-        cb = c3 if i == 2 else c34
-        R[i, 0, 0] = cb
-        R[i, 0, 2] = sb
-        R[i, 1, 0] = s2 * sb
-        R[i, 1, 1] = c2
-        R[i, 1, 2] = -s2 * cb
-        R[i, 2, 0] = -c2 * sb
-        R[i, 2, 1] = s2
-        R[i, 2, 2] = c2 * cb
-    for a in range(3):
-        p[0, a] = pos[leg, 0, a]
-    for i in range(1, 6):
-        for a in range(3):
-            p[i, a] = (
-                p[i - 1, a]
-                + R[i - 1, a, 0] * pos[leg, i, 0]
-                + R[i - 1, a, 1] * pos[leg, i, 1]
-                + R[i - 1, a, 2] * pos[leg, i, 2]
-            )
-    for i in range(6):
-        k = 2 if i == 0 else (0 if i == 1 or i == 5 else 1)  # z, x, y, y, y, x
-        for a in range(3):
-            w[i, a] = signs[i] * R[i, a, k]
-    if with_com:
-        _link_coms(leg, com, R, p, c)
-    for a in range(3):
-        s_fk[a] = p[5, a] + sole[a]
+        sx = s2 if 1 <= i <= 4 else 0.0
+        cx = c2 if 1 <= i <= 4 else 1.0
+        sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
+        cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
+        _put_rxry(R, i, sx, cx, sb, cb)
+        if i == 0:
+            p0 = pos[leg, 0, 0]
+            p1 = pos[leg, 0, 1]
+            p2 = pos[leg, 0, 2]
+        else:  # p_i = p_{i-1} + R_{i-1} pos_i
+            e0, e1, e2 = _rxry(psx, pcx, psb, pcb, pos[leg, i, 0], pos[leg, i, 1], pos[leg, i, 2])
+            p0 += e0
+            p1 += e1
+            p2 += e2
+        p[i, 0] = p0
+        p[i, 1] = p1
+        p[i, 2] = p2
+        # the axis: column z, x, y, y, y, x of R_i
+        if i == 0:
+            w[i, 0] = 0.0
+            w[i, 1] = 0.0
+            w[i, 2] = signs[i]
+        elif i == 1 or i == 5:
+            w[i, 0] = signs[i]
+            w[i, 1] = 0.0
+            w[i, 2] = 0.0
+        else:
+            w[i, 0] = 0.0
+            w[i, 1] = signs[i] * cx
+            w[i, 2] = signs[i] * sx
+        if with_com:
+            e0, e1, e2 = _rxry(sx, cx, sb, cb, com[leg, i, 0], com[leg, i, 1], com[leg, i, 2])
+            c[i, 0] = p0 + e0
+            c[i, 1] = p1 + e1
+            c[i, 2] = p2 + e2
+        psx = sx
+        pcx = cx
+        psb = sb
+        pcb = cb
+    s_fk[0] = p0 + sole[0]
+    s_fk[1] = p1 + sole[1]
+    s_fk[2] = p2 + sole[2]
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -503,8 +532,9 @@ def _solve3(A, b0, b1, b2):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _gain(leg, p, w, c, lmass, body_mass, G):
-    """The COM gain G (3, 6) of one leg: column j = w_j x (sum_{b >= j} m_b (c_b - p_j)) / m."""
+def _gain(leg, p, w, c, lmass, inv_mass, G):
+    """The COM gain G (3, 6) of one leg: column j = w_j x (sum_{b >= j} m_b (c_b - p_j)) / m
+    (inv_mass = 1 / m)."""
     bx = 0.0
     by = 0.0
     bz = 0.0
@@ -519,20 +549,21 @@ def _gain(leg, p, w, c, lmass, body_mass, G):
         ly = by - mb * p[j, 1]
         lz = bz - mb * p[j, 2]
         g0, g1, g2 = _cross(w[j, 0], w[j, 1], w[j, 2], lx, ly, lz)
-        G[0, j] = g0 / body_mass
-        G[1, j] = g1 / body_mass
-        G[2, j] = g2 / body_mass
+        G[0, j] = g0 * inv_mass
+        G[1, j] = g1 * inv_mass
+        G[2, j] = g2 * inv_mass
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
-    """Chain rates (dynamics._chain_rates): link angular velocity, acceleration, COM
-    acceleration (6, 3); the sole's linear and angular acceleration into acc_s (6,)."""
+def _rates_bias(p, w, c, qd, omega, alpha, accc):
+    """The velocity part of the chain rates (dynamics._chain_rates at qdd = 0 and a still
+    trunk): the links' angular velocities omega (6, 3), and the angular and COM
+    accelerations that the joint speeds alone cause, alpha and accc (6, 3). The rates are
+    affine in (qdd, a_t): :func:`_rates_add` adds the rest once they are known, so that the
+    velocity terms (most of the cross products) are computed once per sample."""
     om0 = om1 = om2 = 0.0
     al0 = al1 = al2 = 0.0
-    ap0 = at0
-    ap1 = at1
-    ap2 = at2
+    ap0 = ap1 = ap2 = 0.0
     for i in range(6):
         if i:
             d0 = p[i, 0] - p[i - 1, 0]
@@ -548,9 +579,9 @@ def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
         wq1 = w[i, 1] * qd[i]
         wq2 = w[i, 2] * qd[i]
         x0, x1, x2 = _cross(om0, om1, om2, wq0, wq1, wq2)
-        al0 += w[i, 0] * qdd[i] + x0
-        al1 += w[i, 1] * qdd[i] + x1
-        al2 += w[i, 2] * qdd[i] + x2
+        al0 += x0
+        al1 += x1
+        al2 += x2
         om0 += wq0
         om1 += wq1
         om2 += wq2
@@ -569,18 +600,35 @@ def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
         alpha[i, 0] = al0
         alpha[i, 1] = al1
         alpha[i, 2] = al2
-    r0 = s_fk[0] - p[5, 0]
-    r1 = s_fk[1] - p[5, 1]
-    r2 = s_fk[2] - p[5, 2]
-    x0, x1, x2 = _cross(al0, al1, al2, r0, r1, r2)
-    y0, y1, y2 = _cross(om0, om1, om2, r0, r1, r2)
-    z0, z1, z2 = _cross(om0, om1, om2, y0, y1, y2)
-    acc_s[0] = ap0 + x0 + z0
-    acc_s[1] = ap1 + x1 + z1
-    acc_s[2] = ap2 + x2 + z2
-    acc_s[3] = al0
-    acc_s[4] = al1
-    acc_s[5] = al2
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _rates_add(p, w, c, qdd, at0, at1, at2, alpha, accc):
+    """Adds to the velocity part of :func:`_rates_bias` (alpha, accc in place) the part
+    linear in the joint accelerations qdd and the trunk's acceleration a_t: the full chain
+    rates (dynamics._chain_rates)."""
+    al0 = al1 = al2 = 0.0
+    ap0 = at0
+    ap1 = at1
+    ap2 = at2
+    for i in range(6):
+        if i:
+            x0, x1, x2 = _cross(
+                al0, al1, al2, p[i, 0] - p[i - 1, 0], p[i, 1] - p[i - 1, 1], p[i, 2] - p[i - 1, 2]
+            )
+            ap0 += x0
+            ap1 += x1
+            ap2 += x2
+        al0 += w[i, 0] * qdd[i]
+        al1 += w[i, 1] * qdd[i]
+        al2 += w[i, 2] * qdd[i]
+        x0, x1, x2 = _cross(al0, al1, al2, c[i, 0] - p[i, 0], c[i, 1] - p[i, 1], c[i, 2] - p[i, 2])
+        accc[i, 0] += ap0 + x0
+        accc[i, 1] += ap1 + x1
+        accc[i, 2] += ap2 + x2
+        alpha[i, 0] += al0
+        alpha[i, 1] += al1
+        alpha[i, 2] += al2
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -612,6 +660,7 @@ def _place(
     A = I - sum G H are those of the placed pose. False when a leg cannot reach or Newton
     does not converge."""
     mass = scal[S_BODY_MASS]
+    inv_mass = 1.0 / mass
     mu = scal[S_UPPER_MASS]
     for it in range(_COM_MAX_ITER + 1):
         cx = mu * scal[S_UPPER_COM] + mass * pt[0]
@@ -631,16 +680,16 @@ def _place(
                     cx += m * Cx[leg, b, 0]
                     cy += m * Cx[leg, b, 1]
                     cz += m * Cx[leg, b, 2]
-        r0 = c_plan[0] - cx / mass
-        r1 = c_plan[1] - cy / mass
-        r2 = c_plan[2] - cz / mass
+        r0 = c_plan[0] - cx * inv_mass
+        r1 = c_plan[1] - cy * inv_mass
+        r2 = c_plan[2] - cz * inv_mass
         worst = max(abs(r0), abs(r1), abs(r2))
         for a in range(3):
             for b in range(3):
                 A[a, b] = 1.0 if a == b else 0.0
         for leg in range(2):
             if legf[leg, L_MASS] > 0.0:
-                _gain(leg, P[leg], Wx[leg], Cx[leg], lmass, mass, G[leg])
+                _gain(leg, P[leg], Wx[leg], Cx[leg], lmass, inv_mass, G[leg])
                 for a in range(3):
                     for b in range(3):
                         v = A[a, b]
@@ -694,7 +743,6 @@ def _dynamics(
     omega,
     alpha,
     accc,
-    acc_s,
     fb,
     mom,
     wrench,
@@ -704,7 +752,7 @@ def _dynamics(
     """Motion, wrenches and torques of one sample at the placed pose (module docstring, 4):
     qd, qdd, tau (2, 6) and the soles' ground wrenches (2, 6); returns the total ground
     force and its moment about the world origin."""
-    body_mass = scal[S_BODY_MASS]
+    inv_mass = 1.0 / scal[S_BODY_MASS]
     upper_mass = scal[S_UPPER_MASS]
     grav = scal[S_G]
     # Velocities: A v_t = c_dot - sum G H v_sole; qd = H (v_sole - v_t).
@@ -744,26 +792,14 @@ def _dynamics(
             qdd[leg],
         )
         if legf[leg, L_MASS] > 0.0:
-            _rates(
-                P[leg],
-                Wx[leg],
-                Cx[leg],
-                SF[leg],
-                qd[leg],
-                qdd[leg],
-                0.0,
-                0.0,
-                0.0,
-                omega,
-                alpha,
-                accc,
-                acc_s,
-            )
+            # The legs' COM acceleration at qdd1, a still trunk: its velocity part plus
+            # G qdd1 (G's column j is the COM's rate per unit joint-j rate).
+            _rates_bias(P[leg], Wx[leg], Cx[leg], qd[leg], omega[leg], alpha[leg], accc[leg])
             for bb in range(6):
-                m = lmass[leg, bb] / body_mass
-                b0 -= m * accc[bb, 0]
-                b1 -= m * accc[bb, 1]
-                b2 -= m * accc[bb, 2]
+                m = lmass[leg, bb] * inv_mass
+                b0 -= m * accc[leg, bb, 0] + G[leg, 0, bb] * qdd[leg, bb]
+                b1 -= m * accc[leg, bb, 1] + G[leg, 1, bb] * qdd[leg, bb]
+                b2 -= m * accc[leg, bb, 2] + G[leg, 2, bb] * qdd[leg, bb]
     at0, at1, at2 = _solve3(A, b0, b1, b2)
     trunk[0] = vt0
     trunk[1] = vt1
@@ -792,34 +828,26 @@ def _dynamics(
     for leg in range(2):
         if not legf[leg, L_MASS] > 0.0:
             continue
-        _rates(
-            P[leg],
-            Wx[leg],
-            Cx[leg],
-            SF[leg],
-            qd[leg],
-            qdd[leg],
-            at0,
-            at1,
-            at2,
-            omega,
-            alpha,
-            accc,
-            acc_s,
-        )
+        _rates_add(P[leg], Wx[leg], Cx[leg], qdd[leg], at0, at1, at2, alpha[leg], accc[leg])
         for bb in range(6):
             m = lmass[leg, bb]
-            f0 = m * accc[bb, 0]
-            f1 = m * accc[bb, 1]
-            f2 = m * (accc[bb, 2] + grav)
+            f0 = m * accc[leg, bb, 0]
+            f1 = m * accc[leg, bb, 1]
+            f2 = m * (accc[leg, bb, 2] + grav)
             Rb = R[leg, bb]
             # omega and alpha in the link frame, n = I al + om x I om, back to world
-            o0 = Rb[0, 0] * omega[bb, 0] + Rb[1, 0] * omega[bb, 1] + Rb[2, 0] * omega[bb, 2]
-            o1 = Rb[0, 1] * omega[bb, 0] + Rb[1, 1] * omega[bb, 1] + Rb[2, 1] * omega[bb, 2]
-            o2 = Rb[0, 2] * omega[bb, 0] + Rb[1, 2] * omega[bb, 1] + Rb[2, 2] * omega[bb, 2]
-            l0 = Rb[0, 0] * alpha[bb, 0] + Rb[1, 0] * alpha[bb, 1] + Rb[2, 0] * alpha[bb, 2]
-            l1 = Rb[0, 1] * alpha[bb, 0] + Rb[1, 1] * alpha[bb, 1] + Rb[2, 1] * alpha[bb, 2]
-            l2 = Rb[0, 2] * alpha[bb, 0] + Rb[1, 2] * alpha[bb, 1] + Rb[2, 2] * alpha[bb, 2]
+            w0 = omega[leg, bb, 0]
+            w1 = omega[leg, bb, 1]
+            w2 = omega[leg, bb, 2]
+            a0 = alpha[leg, bb, 0]
+            a1 = alpha[leg, bb, 1]
+            a2 = alpha[leg, bb, 2]
+            o0 = Rb[0, 0] * w0 + Rb[1, 0] * w1 + Rb[2, 0] * w2
+            o1 = Rb[0, 1] * w0 + Rb[1, 1] * w1 + Rb[2, 1] * w2
+            o2 = Rb[0, 2] * w0 + Rb[1, 2] * w1 + Rb[2, 2] * w2
+            l0 = Rb[0, 0] * a0 + Rb[1, 0] * a1 + Rb[2, 0] * a2
+            l1 = Rb[0, 1] * a0 + Rb[1, 1] * a1 + Rb[2, 1] * a2
+            l2 = Rb[0, 2] * a0 + Rb[1, 2] * a1 + Rb[2, 2] * a2
             In = linertia[leg, bb]
             io0 = In[0, 0] * o0 + In[0, 1] * o1 + In[0, 2] * o2
             io1 = In[1, 0] * o0 + In[1, 1] * o1 + In[1, 2] * o2
@@ -938,6 +966,15 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     u_pos = u_vel = u_eff = u_om = u_u = u_i = -np.inf
     p_bus = 0.0
     p_clip = 0.0
+    # The flags read once: the stores below (isq, i_prev) may alias need for the compiler,
+    # which otherwise loads each flag again per joint.
+    n_rms = need[RMS_CURRENT]
+    n_pos = need[JOINT_POSITION]
+    n_vel = need[JOINT_VELOCITY]
+    n_eff = need[JOINT_EFFORT]
+    n_om = need[MOTOR_SPEED]
+    n_u = need[VOLTAGE]
+    n_i = need[CURRENT]
     for leg in range(2):
         for j in range(6):
             col = cols[leg, j]
@@ -960,25 +997,25 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
             p_bus += pw
             if pw > 0.0:
                 p_clip += pw
-            if need[RMS_CURRENT]:
+            if n_rms:
                 if i > 0:
                     isq[col] += dt * (cur * cur + i_prev[col] * i_prev[col])
                 i_prev[col] = cur
-            if need[JOINT_POSITION]:
+            if n_pos:
                 lo_ = jp[J_LOWER, col]
                 hi_ = jp[J_UPPER, col]
                 if math.isfinite(lo_) or math.isfinite(hi_):
                     qa = qang[leg, j]
                     u_pos = max(u_pos, max(qa - hi_, lo_ - qa))
-            if need[JOINT_VELOCITY]:
+            if n_vel:
                 u_vel = max(u_vel, abs(v) * jr[R_VEL, col])
-            if need[JOINT_EFFORT]:
+            if n_eff:
                 u_eff = max(u_eff, abs(tq) * jr[R_EFFORT, col])
-            if need[MOTOR_SPEED]:
+            if n_om:
                 u_om = max(u_om, abs(om_m) * jr[R_OMEGA, col])
-            if need[VOLTAGE]:
+            if n_u:
                 u_u = max(u_u, abs(volt) * jr[R_U, col])
-            if need[CURRENT]:
+            if n_i:
                 u_i = max(u_i, abs(cur) * jr[R_IPEAK, col])
     util[0] = u_pos
     util[1] = u_vel
@@ -1069,10 +1106,9 @@ def _score_all(
     acs, at = paper._view(work, at, (2, 3))
     qd, at = paper._view(work, at, (2, 6))
     qdd, at = paper._view(work, at, (2, 6))
-    omega, at = paper._view(work, at, (6, 3))
-    alpha, at = paper._view(work, at, (6, 3))
-    accc, at = paper._view(work, at, (6, 3))
-    acc_s, at = paper._view(work, at, (6,))
+    omega, at = paper._view(work, at, (2, 6, 3))
+    alpha, at = paper._view(work, at, (2, 6, 3))
+    accc, at = paper._view(work, at, (2, 6, 3))
     fb, at = paper._view(work, at, (2, 6, 3))
     mom, at = paper._view(work, at, (2, 6, 3))
     lim_w, at = paper._view(work, at, (6,))
@@ -1295,7 +1331,6 @@ def _score_all(
                 omega,
                 alpha,
                 accc,
-                acc_s,
                 fb,
                 mom,
                 wrench,
