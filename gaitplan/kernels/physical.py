@@ -259,8 +259,9 @@ def _ik(d0, d1, d2, L1, L2, signs, sc, H):
     N = L2 * L2 + l12 * c4
     H[0, 0] = H[0, 1] = H[0, 2] = 0.0
     H[1, 0] = 0.0
-    H[1, 1] = -d2 / r2
-    H[1, 2] = d1 / r2
+    ir2 = ir * ir
+    H[1, 1] = -d2 * ir2
+    H[1, 2] = d1 * ir2
     H[3, 0] = h4 * d0
     H[3, 1] = h4 * d1
     H[3, 2] = h4 * d2
@@ -280,7 +281,8 @@ def _ik(d0, d1, d2, L1, L2, signs, sc, H):
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
     """Joint accelerations (6,) of the closed form for the ankle's velocity v and
-    acceleration a relative to the hip (dynamics.closed_form_qdd), d from sc[2, 3:]."""
+    acceleration a relative to the hip (dynamics.closed_form_qdd), d from sc[2, 3:] and
+    cos, sin theta_4 from sc[:, 3] (the IK's). The divisors' reciprocals are taken once."""
     dx = sc[2, 3]
     dy = sc[2, 4]
     dz = sc[2, 5]
@@ -288,22 +290,26 @@ def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
     r = math.sqrt(r2)
     D2 = r2 + dx * dx
     l12 = L1 * L2
-    c4 = (D2 - L1 * L1 - L2 * L2) / (2.0 * l12)
-    s4 = math.sqrt(1.0 - c4 * c4)
-    th2d = (dy * v2 - dz * v1) / r2
-    rd = (dy * v1 + dz * v2) / r
-    th2dd = (dy * a2 - dz * a1) / r2 - 2.0 * th2d * rd / r
-    rdd = (v1 * v1 + v2 * v2 + dy * a1 + dz * a2 - rd * rd) / r
+    ir = 1.0 / r
+    ir2 = ir * ir
+    iD2 = 1.0 / D2
+    il12 = 1.0 / l12
+    c4 = sc[1, 3]
+    is4 = 1.0 / sc[0, 3]
+    th2d = (dy * v2 - dz * v1) * ir2
+    rd = (dy * v1 + dz * v2) * ir
+    th2dd = (dy * a2 - dz * a1) * ir2 - 2.0 * th2d * rd * ir
+    rdd = (v1 * v1 + v2 * v2 + dy * a1 + dz * a2 - rd * rd) * ir
     D2d = 2.0 * (dx * v0 + r * rd)
-    c4d = D2d / (2.0 * l12)
-    c4dd = (v0 * v0 + v1 * v1 + v2 * v2 + dx * a0 + dy * a1 + dz * a2) / l12
-    th4d = -c4d / s4
-    th4dd = -(c4dd + c4 * th4d * th4d) / s4
-    psid = (dx * rd - r * v0) / D2
-    psidd = (dx * rdd - r * a0) / D2 - psid * D2d / D2
+    c4d = 0.5 * D2d * il12
+    c4dd = (v0 * v0 + v1 * v1 + v2 * v2 + dx * a0 + dy * a1 + dz * a2) * il12
+    th4d = -c4d * is4
+    th4dd = -(c4dd + c4 * th4d * th4d) * is4
+    psid = (dx * rd - r * v0) * iD2
+    psidd = (dx * rdd - r * a0 - psid * D2d) * iD2
     N = L2 * L2 + l12 * c4
-    phid = N * th4d / D2
-    phidd = (l12 * c4d * th4d + N * th4dd) / D2 - phid * D2d / D2
+    phid = N * th4d * iD2
+    phidd = (l12 * c4d * th4d + N * th4dd - phid * D2d) * iD2
     th3dd = psidd - phidd
     qdd[0] = 0.0
     qdd[1] = signs[1] * th2dd
@@ -519,15 +525,15 @@ def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _solve3(A, b0, b1, b2):
-    """x with A x = b, A (3, 3) (Cramer's rule, as dynamics._solve3)."""
+    """x with A x = b, A (3, 3) (Cramer's rule, as dynamics._solve3; one division)."""
     c00, c01, c02 = _cross(A[0, 1], A[1, 1], A[2, 1], A[0, 2], A[1, 2], A[2, 2])
     c10, c11, c12 = _cross(A[0, 2], A[1, 2], A[2, 2], A[0, 0], A[1, 0], A[2, 0])
     c20, c21, c22 = _cross(A[0, 0], A[1, 0], A[2, 0], A[0, 1], A[1, 1], A[2, 1])
-    det = A[0, 0] * c00 + A[1, 0] * c01 + A[2, 0] * c02
+    idet = 1.0 / (A[0, 0] * c00 + A[1, 0] * c01 + A[2, 0] * c02)
     return (
-        (c00 * b0 + c01 * b1 + c02 * b2) / det,
-        (c10 * b0 + c11 * b1 + c12 * b2) / det,
-        (c20 * b0 + c21 * b1 + c22 * b2) / det,
+        (c00 * b0 + c01 * b1 + c02 * b2) * idet,
+        (c10 * b0 + c11 * b1 + c12 * b2) * idet,
+        (c20 * b0 + c21 * b1 + c22 * b2) * idet,
     )
 
 
@@ -966,15 +972,6 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     u_pos = u_vel = u_eff = u_om = u_u = u_i = -np.inf
     p_bus = 0.0
     p_clip = 0.0
-    # The flags read once: the stores below (isq, i_prev) may alias need for the compiler,
-    # which otherwise loads each flag again per joint.
-    n_rms = need[RMS_CURRENT]
-    n_pos = need[JOINT_POSITION]
-    n_vel = need[JOINT_VELOCITY]
-    n_eff = need[JOINT_EFFORT]
-    n_om = need[MOTOR_SPEED]
-    n_u = need[VOLTAGE]
-    n_i = need[CURRENT]
     for leg in range(2):
         for j in range(6):
             col = cols[leg, j]
@@ -997,25 +994,25 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
             p_bus += pw
             if pw > 0.0:
                 p_clip += pw
-            if n_rms:
+            if need[RMS_CURRENT]:
                 if i > 0:
                     isq[col] += dt * (cur * cur + i_prev[col] * i_prev[col])
                 i_prev[col] = cur
-            if n_pos:
+            if need[JOINT_POSITION]:
                 lo_ = jp[J_LOWER, col]
                 hi_ = jp[J_UPPER, col]
                 if math.isfinite(lo_) or math.isfinite(hi_):
                     qa = qang[leg, j]
                     u_pos = max(u_pos, max(qa - hi_, lo_ - qa))
-            if n_vel:
+            if need[JOINT_VELOCITY]:
                 u_vel = max(u_vel, abs(v) * jr[R_VEL, col])
-            if n_eff:
+            if need[JOINT_EFFORT]:
                 u_eff = max(u_eff, abs(tq) * jr[R_EFFORT, col])
-            if n_om:
+            if need[MOTOR_SPEED]:
                 u_om = max(u_om, abs(om_m) * jr[R_OMEGA, col])
-            if n_u:
+            if need[VOLTAGE]:
                 u_u = max(u_u, abs(volt) * jr[R_U, col])
-            if n_i:
+            if need[CURRENT]:
                 u_i = max(u_i, abs(cur) * jr[R_IPEAK, col])
     util[0] = u_pos
     util[1] = u_vel
