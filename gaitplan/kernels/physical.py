@@ -154,10 +154,11 @@ _N_BOUND = paper._N_BOUND
 # The paper kernel's helpers are inline="always" (numba inlines their IR at every call
 # site, which multiplies the compile time of a large caller): here each is compiled once,
 # as a function of its own, and called. The per-sample helpers of the whole-body pass
-# below (_ik .. _rates) are inline="always" instead: each has one or two call sites, and
-# a call passes every array as its struct of pointers, shape and strides (a few hundred
-# instructions per call, more than the arithmetic of the smaller ones; measured: inlining
-# them cuts Talos's instructions per candidate by 11 %).
+# below (_ik .. _drives, up to _place and _dynamics) are inline="always" instead: each
+# has one or two call sites, and a call passes every array as its struct of pointers,
+# shape and strides (a few hundred instructions per call, more than the arithmetic of the
+# smaller ones; measured: inlining them cuts the instructions per candidate by 25 % on
+# Talos, 20 % on the paper's robot, for about 20 s more of the first build).
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
     return paper._setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd)
@@ -637,7 +638,7 @@ def _rates_add(p, w, c, qdd, at0, at1, at2, alpha, accc):
         alpha[i, 2] += al2
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _place(
     scal,
     legf,
@@ -720,7 +721,7 @@ def _place(
     return False
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _dynamics(
     scal,
     legf,
@@ -744,20 +745,14 @@ def _dynamics(
     H,
     G,
     A,
-    qd,
-    qdd,
-    omega,
-    alpha,
-    accc,
-    fb,
-    mom,
-    wrench,
-    tau,
-    trunk,
+    outs,
 ):
     """Motion, wrenches and torques of one sample at the placed pose (module docstring, 4):
     qd, qdd, tau (2, 6) and the soles' ground wrenches (2, 6); returns the total ground
-    force and its moment about the world origin."""
+    force and its moment about the world origin. ``outs``: the arrays it writes, (qd, qdd,
+    omega, alpha, accc, fb, mom, wrench, tau, trunk), one tuple so that the call has fewer
+    than 30 arguments (Python then passes them as *args, which numba cannot inline)."""
+    qd, qdd, omega, alpha, accc, fb, mom, wrench, tau, trunk = outs
     inv_mass = 1.0 / scal[S_BODY_MASS]
     upper_mass = scal[S_UPPER_MASS]
     grav = scal[S_G]
@@ -961,7 +956,7 @@ def _reciprocals(jp, jr):
             jr[r, col] = 1.0 / lim if math.isfinite(lim) else 0.0
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     """The drive model of every joint at one sample (drive.drive_state): the limits'
     utilisations into util (6, JOINT_POSITION .. CURRENT order), the squared currents'
@@ -1323,16 +1318,7 @@ def _score_all(
                 H,
                 G,
                 A,
-                qd,
-                qdd,
-                omega,
-                alpha,
-                accc,
-                fb,
-                mom,
-                wrench,
-                tau,
-                trunk,
+                (qd, qdd, omega, alpha, accc, fb, mom, wrench, tau, trunk),
             )
             # Constraints on the multibody wrenches.
             if need[MB_ZMP]:
