@@ -158,7 +158,8 @@ _N_BOUND = paper._N_BOUND
 # has one or two call sites, and a call passes every array as its struct of pointers,
 # shape and strides (a few hundred instructions per call, more than the arithmetic of the
 # smaller ones; measured: inlining them cuts the instructions per candidate by 25 % on
-# Talos, 20 % on the paper's robot, for about 20 s more of the first build).
+# Talos, 20 % on the paper's robot; the ahead-of-time build takes about 35 s longer,
+# 107 s against 72 s measured).
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
     return paper._setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd)
