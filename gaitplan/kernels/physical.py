@@ -159,7 +159,13 @@ _N_BOUND = paper._N_BOUND
 
 # The paper kernel's helpers are inline="always" (numba inlines their IR at every call
 # site, which multiplies the compile time of a large caller): here each is compiled once,
-# as a function of its own, and called.
+# as a function of its own, and called. The per-sample helpers of the whole-body pass
+# below (_ik .. _drives, up to _place and _dynamics) are inline="always" instead: each
+# has one or two call sites, and a call passes every array as its struct of pointers,
+# shape and strides (a few hundred instructions per call, more than the arithmetic of the
+# smaller ones; measured: inlining them cuts the instructions per candidate by 25 % on
+# Talos, 20 % on the paper's robot; the ahead-of-time build takes about 35 s longer,
+# 107 s against 72 s measured).
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
     return paper._setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd)
@@ -208,12 +214,12 @@ def _better(worst, when, v, t):
     return worst, when
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _ik(d0, d1, d2, L1, L2, signs, sc, H):
     """Closed-form IK (robot/kinematics.py) of d = ankle - hip: sin and cos of the canonical
     angles theta_1..6 into sc[0], sc[1], (X, Y, c4, d) into sc[2], and H (6, 3), the joint
@@ -261,8 +267,9 @@ def _ik(d0, d1, d2, L1, L2, signs, sc, H):
     N = L2 * L2 + l12 * c4
     H[0, 0] = H[0, 1] = H[0, 2] = 0.0
     H[1, 0] = 0.0
-    H[1, 1] = -d2 / r2
-    H[1, 2] = d1 / r2
+    ir2 = ir * ir
+    H[1, 1] = -d2 * ir2
+    H[1, 2] = d1 * ir2
     H[3, 0] = h4 * d0
     H[3, 1] = h4 * d1
     H[3, 2] = h4 * d2
@@ -279,10 +286,11 @@ def _ik(d0, d1, d2, L1, L2, signs, sc, H):
     return True
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
     """Joint accelerations (6,) of the closed form for the ankle's velocity v and
-    acceleration a relative to the hip (dynamics.closed_form_qdd), d from sc[2, 3:]."""
+    acceleration a relative to the hip (dynamics.closed_form_qdd), d from sc[2, 3:] and
+    cos, sin theta_4 from sc[:, 3] (the IK's). The divisors' reciprocals are taken once."""
     dx = sc[2, 3]
     dy = sc[2, 4]
     dz = sc[2, 5]
@@ -290,22 +298,26 @@ def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
     r = math.sqrt(r2)
     D2 = r2 + dx * dx
     l12 = L1 * L2
-    c4 = (D2 - L1 * L1 - L2 * L2) / (2.0 * l12)
-    s4 = math.sqrt(1.0 - c4 * c4)
-    th2d = (dy * v2 - dz * v1) / r2
-    rd = (dy * v1 + dz * v2) / r
-    th2dd = (dy * a2 - dz * a1) / r2 - 2.0 * th2d * rd / r
-    rdd = (v1 * v1 + v2 * v2 + dy * a1 + dz * a2 - rd * rd) / r
+    ir = 1.0 / r
+    ir2 = ir * ir
+    iD2 = 1.0 / D2
+    il12 = 1.0 / l12
+    c4 = sc[1, 3]
+    is4 = 1.0 / sc[0, 3]
+    th2d = (dy * v2 - dz * v1) * ir2
+    rd = (dy * v1 + dz * v2) * ir
+    th2dd = (dy * a2 - dz * a1) * ir2 - 2.0 * th2d * rd * ir
+    rdd = (v1 * v1 + v2 * v2 + dy * a1 + dz * a2 - rd * rd) * ir
     D2d = 2.0 * (dx * v0 + r * rd)
-    c4d = D2d / (2.0 * l12)
-    c4dd = (v0 * v0 + v1 * v1 + v2 * v2 + dx * a0 + dy * a1 + dz * a2) / l12
-    th4d = -c4d / s4
-    th4dd = -(c4dd + c4 * th4d * th4d) / s4
-    psid = (dx * rd - r * v0) / D2
-    psidd = (dx * rdd - r * a0) / D2 - psid * D2d / D2
+    c4d = 0.5 * D2d * il12
+    c4dd = (v0 * v0 + v1 * v1 + v2 * v2 + dx * a0 + dy * a1 + dz * a2) * il12
+    th4d = -c4d * is4
+    th4dd = -(c4dd + c4 * th4d * th4d) * is4
+    psid = (dx * rd - r * v0) * iD2
+    psidd = (dx * rdd - r * a0 - psid * D2d) * iD2
     N = L2 * L2 + l12 * c4
-    phid = N * th4d / D2
-    phidd = (l12 * c4d * th4d + N * th4dd) / D2 - phid * D2d / D2
+    phid = N * th4d * iD2
+    phidd = (l12 * c4d * th4d + N * th4dd - phid * D2d) * iD2
     th3dd = psidd - phidd
     qdd[0] = 0.0
     qdd[1] = signs[1] * th2dd
@@ -315,7 +327,7 @@ def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
     qdd[5] = signs[5] * -th2dd
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _link_coms(leg, com, R, p, c):
     """The links' COMs c (6, 3) of one leg's chain pose: p_i + R_i com_i (world axes)."""
     for i in range(6):
@@ -328,12 +340,35 @@ def _link_coms(leg, com, R, p, c):
             )
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _rxry(s2, c2, sb, cb, v0, v1, v2):
+    """Rx(t2) Ry(b) v from the sines and cosines (b = 0: sb = 0, cb = 1, Rx(t2) v)."""
+    u0 = cb * v0 + sb * v2
+    u2 = cb * v2 - sb * v0
+    return u0, c2 * v1 - s2 * u2, s2 * v1 + c2 * u2
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _put_rxry(R, i, s2, c2, sb, cb):
+    """R[i] = Rx(t2) Ry(b), every entry written."""
+    R[i, 0, 0] = cb
+    R[i, 0, 1] = 0.0
+    R[i, 0, 2] = sb
+    R[i, 1, 0] = s2 * sb
+    R[i, 1, 1] = c2
+    R[i, 1, 2] = -s2 * cb
+    R[i, 2, 0] = -c2 * sb
+    R[i, 2, 1] = s2
+    R[i, 2, 2] = c2 * cb
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
     """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
     axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
     = 0 = theta_2 + theta_6 the links' frames are I, Rx(t2), Rx(t2) Ry(t3),
-    Rx(t2) Ry(t3 + t4), Rx(t2), I."""
+    Rx(t2) Ry(t3 + t4), Rx(t2), I. The products with them are written out (:func:`_rxry`,
+    the sines and cosines held in locals) instead of dense 3x3 ones read back from R."""
     s2 = sc[0, 1]
     c2 = sc[1, 1]
     s3 = sc[0, 2]
@@ -342,47 +377,53 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
     c4 = sc[1, 3]
     s34 = s3 * c4 + c3 * s4
     c34 = c3 * c4 - s3 * s4
+    # link i's rotation Rx(t2 if 1 <= i <= 4 else 0) Ry(b_i): (s_x, c_x, s_b, c_b) per link
+    psx = psb = 0.0  # the previous link's
+    pcx = pcb = 1.0
+    p0 = p1 = p2 = 0.0
     for i in range(6):
-        for a in range(3):
-            for b in range(3):
-                R[i, a, b] = 0.0
-    for i in (0, 5):
-        R[i, 0, 0] = R[i, 1, 1] = R[i, 2, 2] = 1.0
-    for i in (1, 4):
-        R[i, 0, 0] = 1.0
-        R[i, 1, 1] = c2
-        R[i, 1, 2] = -s2
-        R[i, 2, 1] = s2
-        R[i, 2, 2] = c2
-    for i in (2, 3):
-        sb = s3 if i == 2 else s34
-        cb = c3 if i == 2 else c34
-        R[i, 0, 0] = cb
-        R[i, 0, 2] = sb
-        R[i, 1, 0] = s2 * sb
-        R[i, 1, 1] = c2
-        R[i, 1, 2] = -s2 * cb
-        R[i, 2, 0] = -c2 * sb
-        R[i, 2, 1] = s2
-        R[i, 2, 2] = c2 * cb
-    for a in range(3):
-        p[0, a] = pos[leg, 0, a]
-    for i in range(1, 6):
-        for a in range(3):
-            p[i, a] = (
-                p[i - 1, a]
-                + R[i - 1, a, 0] * pos[leg, i, 0]
-                + R[i - 1, a, 1] * pos[leg, i, 1]
-                + R[i - 1, a, 2] * pos[leg, i, 2]
-            )
-    for i in range(6):
-        k = 2 if i == 0 else (0 if i == 1 or i == 5 else 1)  # z, x, y, y, y, x
-        for a in range(3):
-            w[i, a] = signs[i] * R[i, a, k]
-    if with_com:
-        _link_coms(leg, com, R, p, c)
-    for a in range(3):
-        s_fk[a] = p[5, a] + sole[a]
+        sx = s2 if 1 <= i <= 4 else 0.0
+        cx = c2 if 1 <= i <= 4 else 1.0
+        sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
+        cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
+        _put_rxry(R, i, sx, cx, sb, cb)
+        if i == 0:
+            p0 = pos[leg, 0, 0]
+            p1 = pos[leg, 0, 1]
+            p2 = pos[leg, 0, 2]
+        else:  # p_i = p_{i-1} + R_{i-1} pos_i
+            e0, e1, e2 = _rxry(psx, pcx, psb, pcb, pos[leg, i, 0], pos[leg, i, 1], pos[leg, i, 2])
+            p0 += e0
+            p1 += e1
+            p2 += e2
+        p[i, 0] = p0
+        p[i, 1] = p1
+        p[i, 2] = p2
+        # the axis: column z, x, y, y, y, x of R_i
+        if i == 0:
+            w[i, 0] = 0.0
+            w[i, 1] = 0.0
+            w[i, 2] = signs[i]
+        elif i == 1 or i == 5:
+            w[i, 0] = signs[i]
+            w[i, 1] = 0.0
+            w[i, 2] = 0.0
+        else:
+            w[i, 0] = 0.0
+            w[i, 1] = signs[i] * cx
+            w[i, 2] = signs[i] * sx
+        if with_com:
+            e0, e1, e2 = _rxry(sx, cx, sb, cb, com[leg, i, 0], com[leg, i, 1], com[leg, i, 2])
+            c[i, 0] = p0 + e0
+            c[i, 1] = p1 + e1
+            c[i, 2] = p2 + e2
+        psx = sx
+        pcx = cx
+        psb = sb
+        pcb = cb
+    s_fk[0] = p0 + sole[0]
+    s_fk[1] = p1 + sole[1]
+    s_fk[2] = p2 + sole[2]
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -458,7 +499,7 @@ def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_
         s_fk[a] = p[5, a] + R[5, a, 0] * sole[0] + R[5, a, 1] * sole[1] + R[5, a, 2] * sole[2]
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
     """The chain pose of leg ``leg`` from its IK (sc[leg]) into R .. SF[leg] (the links'
     COMs Cx only for a leg with mass: nothing reads them for a massless one)."""
@@ -490,23 +531,24 @@ def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
         )
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _solve3(A, b0, b1, b2):
-    """x with A x = b, A (3, 3) (Cramer's rule, as dynamics._solve3)."""
+    """x with A x = b, A (3, 3) (Cramer's rule, as dynamics._solve3; one division)."""
     c00, c01, c02 = _cross(A[0, 1], A[1, 1], A[2, 1], A[0, 2], A[1, 2], A[2, 2])
     c10, c11, c12 = _cross(A[0, 2], A[1, 2], A[2, 2], A[0, 0], A[1, 0], A[2, 0])
     c20, c21, c22 = _cross(A[0, 0], A[1, 0], A[2, 0], A[0, 1], A[1, 1], A[2, 1])
-    det = A[0, 0] * c00 + A[1, 0] * c01 + A[2, 0] * c02
+    idet = 1.0 / (A[0, 0] * c00 + A[1, 0] * c01 + A[2, 0] * c02)
     return (
-        (c00 * b0 + c01 * b1 + c02 * b2) / det,
-        (c10 * b0 + c11 * b1 + c12 * b2) / det,
-        (c20 * b0 + c21 * b1 + c22 * b2) / det,
+        (c00 * b0 + c01 * b1 + c02 * b2) * idet,
+        (c10 * b0 + c11 * b1 + c12 * b2) * idet,
+        (c20 * b0 + c21 * b1 + c22 * b2) * idet,
     )
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _gain(leg, p, w, c, lmass, body_mass, G):
-    """The COM gain G (3, 6) of one leg: column j = w_j x (sum_{b >= j} m_b (c_b - p_j)) / m."""
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _gain(leg, p, w, c, lmass, inv_mass, G):
+    """The COM gain G (3, 6) of one leg: column j = w_j x (sum_{b >= j} m_b (c_b - p_j)) / m
+    (inv_mass = 1 / m)."""
     bx = 0.0
     by = 0.0
     bz = 0.0
@@ -521,20 +563,21 @@ def _gain(leg, p, w, c, lmass, body_mass, G):
         ly = by - mb * p[j, 1]
         lz = bz - mb * p[j, 2]
         g0, g1, g2 = _cross(w[j, 0], w[j, 1], w[j, 2], lx, ly, lz)
-        G[0, j] = g0 / body_mass
-        G[1, j] = g1 / body_mass
-        G[2, j] = g2 / body_mass
+        G[0, j] = g0 * inv_mass
+        G[1, j] = g1 * inv_mass
+        G[2, j] = g2 * inv_mass
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
-    """Chain rates (dynamics._chain_rates): link angular velocity, acceleration, COM
-    acceleration (6, 3); the sole's linear and angular acceleration into acc_s (6,)."""
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _rates_bias(p, w, c, qd, omega, alpha, accc):
+    """The velocity part of the chain rates (dynamics._chain_rates at qdd = 0 and a still
+    trunk): the links' angular velocities omega (6, 3), and the angular and COM
+    accelerations that the joint speeds alone cause, alpha and accc (6, 3). The rates are
+    affine in (qdd, a_t): :func:`_rates_add` adds the rest once they are known, so that the
+    velocity terms (most of the cross products) are computed once per sample."""
     om0 = om1 = om2 = 0.0
     al0 = al1 = al2 = 0.0
-    ap0 = at0
-    ap1 = at1
-    ap2 = at2
+    ap0 = ap1 = ap2 = 0.0
     for i in range(6):
         if i:
             d0 = p[i, 0] - p[i - 1, 0]
@@ -550,9 +593,9 @@ def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
         wq1 = w[i, 1] * qd[i]
         wq2 = w[i, 2] * qd[i]
         x0, x1, x2 = _cross(om0, om1, om2, wq0, wq1, wq2)
-        al0 += w[i, 0] * qdd[i] + x0
-        al1 += w[i, 1] * qdd[i] + x1
-        al2 += w[i, 2] * qdd[i] + x2
+        al0 += x0
+        al1 += x1
+        al2 += x2
         om0 += wq0
         om1 += wq1
         om2 += wq2
@@ -571,21 +614,38 @@ def _rates(p, w, c, s_fk, qd, qdd, at0, at1, at2, omega, alpha, accc, acc_s):
         alpha[i, 0] = al0
         alpha[i, 1] = al1
         alpha[i, 2] = al2
-    r0 = s_fk[0] - p[5, 0]
-    r1 = s_fk[1] - p[5, 1]
-    r2 = s_fk[2] - p[5, 2]
-    x0, x1, x2 = _cross(al0, al1, al2, r0, r1, r2)
-    y0, y1, y2 = _cross(om0, om1, om2, r0, r1, r2)
-    z0, z1, z2 = _cross(om0, om1, om2, y0, y1, y2)
-    acc_s[0] = ap0 + x0 + z0
-    acc_s[1] = ap1 + x1 + z1
-    acc_s[2] = ap2 + x2 + z2
-    acc_s[3] = al0
-    acc_s[4] = al1
-    acc_s[5] = al2
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _rates_add(p, w, c, qdd, at0, at1, at2, alpha, accc):
+    """Adds to the velocity part of :func:`_rates_bias` (alpha, accc in place) the part
+    linear in the joint accelerations qdd and the trunk's acceleration a_t: the full chain
+    rates (dynamics._chain_rates)."""
+    al0 = al1 = al2 = 0.0
+    ap0 = at0
+    ap1 = at1
+    ap2 = at2
+    for i in range(6):
+        if i:
+            x0, x1, x2 = _cross(
+                al0, al1, al2, p[i, 0] - p[i - 1, 0], p[i, 1] - p[i - 1, 1], p[i, 2] - p[i - 1, 2]
+            )
+            ap0 += x0
+            ap1 += x1
+            ap2 += x2
+        al0 += w[i, 0] * qdd[i]
+        al1 += w[i, 1] * qdd[i]
+        al2 += w[i, 2] * qdd[i]
+        x0, x1, x2 = _cross(al0, al1, al2, c[i, 0] - p[i, 0], c[i, 1] - p[i, 1], c[i, 2] - p[i, 2])
+        accc[i, 0] += ap0 + x0
+        accc[i, 1] += ap1 + x1
+        accc[i, 2] += ap2 + x2
+        alpha[i, 0] += al0
+        alpha[i, 1] += al1
+        alpha[i, 2] += al2
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _place(
     scal,
     legf,
@@ -614,6 +674,7 @@ def _place(
     A = I - sum G H are those of the placed pose. False when a leg cannot reach or Newton
     does not converge."""
     mass = scal[S_BODY_MASS]
+    inv_mass = 1.0 / mass
     mu = scal[S_UPPER_MASS]
     for it in range(_COM_MAX_ITER + 1):
         cx = mu * scal[S_UPPER_COM] + mass * pt[0]
@@ -633,16 +694,16 @@ def _place(
                     cx += m * Cx[leg, b, 0]
                     cy += m * Cx[leg, b, 1]
                     cz += m * Cx[leg, b, 2]
-        r0 = c_plan[0] - cx / mass
-        r1 = c_plan[1] - cy / mass
-        r2 = c_plan[2] - cz / mass
+        r0 = c_plan[0] - cx * inv_mass
+        r1 = c_plan[1] - cy * inv_mass
+        r2 = c_plan[2] - cz * inv_mass
         worst = max(abs(r0), abs(r1), abs(r2))
         for a in range(3):
             for b in range(3):
                 A[a, b] = 1.0 if a == b else 0.0
         for leg in range(2):
             if legf[leg, L_MASS] > 0.0:
-                _gain(leg, P[leg], Wx[leg], Cx[leg], lmass, mass, G[leg])
+                _gain(leg, P[leg], Wx[leg], Cx[leg], lmass, inv_mass, G[leg])
                 for a in range(3):
                     for b in range(3):
                         v = A[a, b]
@@ -667,7 +728,7 @@ def _place(
     return False
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _dynamics(
     scal,
     legf,
@@ -691,22 +752,15 @@ def _dynamics(
     H,
     G,
     A,
-    qd,
-    qdd,
-    omega,
-    alpha,
-    accc,
-    acc_s,
-    fb,
-    mom,
-    wrench,
-    tau,
-    trunk,
+    outs,
 ):
     """Motion, wrenches and torques of one sample at the placed pose (module docstring, 4):
     qd, qdd, tau (2, 6) and the soles' ground wrenches (2, 6); returns the total ground
-    force and its moment about the world origin."""
-    body_mass = scal[S_BODY_MASS]
+    force and its moment about the world origin. ``outs``: the arrays it writes, (qd, qdd,
+    omega, alpha, accc, fb, mom, wrench, tau, trunk), one tuple so that the call has fewer
+    than 30 arguments (Python then passes them as *args, which numba cannot inline)."""
+    qd, qdd, omega, alpha, accc, fb, mom, wrench, tau, trunk = outs
+    inv_mass = 1.0 / scal[S_BODY_MASS]
     upper_mass = scal[S_UPPER_MASS]
     grav = scal[S_G]
     # Velocities: A v_t = c_dot - sum G H v_sole; qd = H (v_sole - v_t).
@@ -746,26 +800,14 @@ def _dynamics(
             qdd[leg],
         )
         if legf[leg, L_MASS] > 0.0:
-            _rates(
-                P[leg],
-                Wx[leg],
-                Cx[leg],
-                SF[leg],
-                qd[leg],
-                qdd[leg],
-                0.0,
-                0.0,
-                0.0,
-                omega,
-                alpha,
-                accc,
-                acc_s,
-            )
+            # The legs' COM acceleration at qdd1, a still trunk: its velocity part plus
+            # G qdd1 (G's column j is the COM's rate per unit joint-j rate).
+            _rates_bias(P[leg], Wx[leg], Cx[leg], qd[leg], omega[leg], alpha[leg], accc[leg])
             for bb in range(6):
-                m = lmass[leg, bb] / body_mass
-                b0 -= m * accc[bb, 0]
-                b1 -= m * accc[bb, 1]
-                b2 -= m * accc[bb, 2]
+                m = lmass[leg, bb] * inv_mass
+                b0 -= m * accc[leg, bb, 0] + G[leg, 0, bb] * qdd[leg, bb]
+                b1 -= m * accc[leg, bb, 1] + G[leg, 1, bb] * qdd[leg, bb]
+                b2 -= m * accc[leg, bb, 2] + G[leg, 2, bb] * qdd[leg, bb]
     at0, at1, at2 = _solve3(A, b0, b1, b2)
     trunk[0] = vt0
     trunk[1] = vt1
@@ -794,34 +836,26 @@ def _dynamics(
     for leg in range(2):
         if not legf[leg, L_MASS] > 0.0:
             continue
-        _rates(
-            P[leg],
-            Wx[leg],
-            Cx[leg],
-            SF[leg],
-            qd[leg],
-            qdd[leg],
-            at0,
-            at1,
-            at2,
-            omega,
-            alpha,
-            accc,
-            acc_s,
-        )
+        _rates_add(P[leg], Wx[leg], Cx[leg], qdd[leg], at0, at1, at2, alpha[leg], accc[leg])
         for bb in range(6):
             m = lmass[leg, bb]
-            f0 = m * accc[bb, 0]
-            f1 = m * accc[bb, 1]
-            f2 = m * (accc[bb, 2] + grav)
+            f0 = m * accc[leg, bb, 0]
+            f1 = m * accc[leg, bb, 1]
+            f2 = m * (accc[leg, bb, 2] + grav)
             Rb = R[leg, bb]
             # omega and alpha in the link frame, n = I al + om x I om, back to world
-            o0 = Rb[0, 0] * omega[bb, 0] + Rb[1, 0] * omega[bb, 1] + Rb[2, 0] * omega[bb, 2]
-            o1 = Rb[0, 1] * omega[bb, 0] + Rb[1, 1] * omega[bb, 1] + Rb[2, 1] * omega[bb, 2]
-            o2 = Rb[0, 2] * omega[bb, 0] + Rb[1, 2] * omega[bb, 1] + Rb[2, 2] * omega[bb, 2]
-            l0 = Rb[0, 0] * alpha[bb, 0] + Rb[1, 0] * alpha[bb, 1] + Rb[2, 0] * alpha[bb, 2]
-            l1 = Rb[0, 1] * alpha[bb, 0] + Rb[1, 1] * alpha[bb, 1] + Rb[2, 1] * alpha[bb, 2]
-            l2 = Rb[0, 2] * alpha[bb, 0] + Rb[1, 2] * alpha[bb, 1] + Rb[2, 2] * alpha[bb, 2]
+            w0 = omega[leg, bb, 0]
+            w1 = omega[leg, bb, 1]
+            w2 = omega[leg, bb, 2]
+            a0 = alpha[leg, bb, 0]
+            a1 = alpha[leg, bb, 1]
+            a2 = alpha[leg, bb, 2]
+            o0 = Rb[0, 0] * w0 + Rb[1, 0] * w1 + Rb[2, 0] * w2
+            o1 = Rb[0, 1] * w0 + Rb[1, 1] * w1 + Rb[2, 1] * w2
+            o2 = Rb[0, 2] * w0 + Rb[1, 2] * w1 + Rb[2, 2] * w2
+            l0 = Rb[0, 0] * a0 + Rb[1, 0] * a1 + Rb[2, 0] * a2
+            l1 = Rb[0, 1] * a0 + Rb[1, 1] * a1 + Rb[2, 1] * a2
+            l2 = Rb[0, 2] * a0 + Rb[1, 2] * a1 + Rb[2, 2] * a2
             In = linertia[leg, bb]
             io0 = In[0, 0] * o0 + In[0, 1] * o1 + In[0, 2] * o2
             io1 = In[1, 0] * o0 + In[1, 1] * o1 + In[1, 2] * o2
@@ -929,7 +963,7 @@ def _reciprocals(jp, jr):
             jr[r, col] = 1.0 / lim if math.isfinite(lim) else 0.0
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     """The drive model of every joint at one sample (drive.drive_state): the limits'
     utilisations into util (6, JOINT_POSITION .. CURRENT order), the squared currents'
@@ -1075,10 +1109,9 @@ def _score_all(
     acs, at = paper._view(work, at, (2, 3))
     qd, at = paper._view(work, at, (2, 6))
     qdd, at = paper._view(work, at, (2, 6))
-    omega, at = paper._view(work, at, (6, 3))
-    alpha, at = paper._view(work, at, (6, 3))
-    accc, at = paper._view(work, at, (6, 3))
-    acc_s, at = paper._view(work, at, (6,))
+    omega, at = paper._view(work, at, (2, 6, 3))
+    alpha, at = paper._view(work, at, (2, 6, 3))
+    accc, at = paper._view(work, at, (2, 6, 3))
     fb, at = paper._view(work, at, (2, 6, 3))
     mom, at = paper._view(work, at, (2, 6, 3))
     lim_w, at = paper._view(work, at, (6,))
@@ -1300,17 +1333,7 @@ def _score_all(
                 H,
                 G,
                 A,
-                qd,
-                qdd,
-                omega,
-                alpha,
-                accc,
-                acc_s,
-                fb,
-                mom,
-                wrench,
-                tau,
-                trunk,
+                (qd, qdd, omega, alpha, accc, fb, mom, wrench, tau, trunk),
             )
             # Constraints on the multibody wrenches.
             if need[MB_ZMP]:
