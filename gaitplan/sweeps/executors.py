@@ -115,7 +115,10 @@ def dask_executor(
         client = distributed.Client(cluster, set_as_default=False)
     try:
         n_threads = sum(client.nthreads().values())
-        yield client.get_executor(), max(1, n_threads)
+        # pure=False: every submission runs (Dask's default keys a task by its function and
+        # arguments, so a task submitted again while its result is still held on the cluster
+        # would return that result: a timed rerun measured nothing)
+        yield client.get_executor(pure=False), max(1, n_threads)
     finally:
         client.close()
         if cluster is not None:
