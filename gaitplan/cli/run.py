@@ -63,6 +63,10 @@ def configure_run_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return p
 
 
+#: How much lower the main job's sweep workers run than its plot process (os.nice).
+SWEEP_NICE = 10
+
+
 def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int:
     """The main job as a program of its own (``python scripts/run_opt.py``)."""
     parser = configure_run_parser(Parser(prog=prog, description=_RUN_DESCRIPTION))
@@ -89,7 +93,10 @@ def _run_run(args: argparse.Namespace) -> int:
         problem = problem_from_args(args)
         bounds = bounds_from_args(args, problem)
         workers = min(args.workers or (os.cpu_count() or 1), len(args.speeds) + 1)
-        executor = make_executor("processes", workers, problems=[problem])
+        # The sweep's workers a few levels below the plot process, which then takes a core
+        # whenever it has a figure to draw: the figures are not left to the sweep's end.
+        nice = SWEEP_NICE if args.plots else 0
+        executor = make_executor("processes", workers, problems=[problem], nice=nice)
         ok = False
         try:
             out = run_speed_sweep(

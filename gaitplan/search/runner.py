@@ -230,11 +230,13 @@ def _die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, name="gaitplan-parent-watchdog", daemon=True).start()
 
 
-def _worker_init(parent_pid: int, payloads: Mapping[str, bytes]) -> None:
+def _worker_init(parent_pid: int, payloads: Mapping[str, bytes], nice: int = 0) -> None:
     """Initializer of :class:`ProblemPool` workers."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not a handler inherited through fork
     _die_with_parent(parent_pid)
+    if nice and hasattr(os, "nice"):
+        os.nice(nice)
     install_problems(payloads)
 
 
@@ -258,17 +260,20 @@ class ProblemPool(ProcessPoolExecutor):
 
     Each worker unpickles every problem once, in its initializer, and ends with
     the parent (see the module docstring). :meth:`terminate` kills the workers
-    at once (Ctrl-C, an error) instead of waiting for their running jobs.
+    at once (Ctrl-C, an error) instead of waiting for their running jobs. ``nice``
+    lowers the workers' scheduling priority by that much (where the platform has
+    ``os.nice``), so that another process of the job (the main job's plots) runs first
+    when they share the cores.
     """
 
-    def __init__(self, max_workers: int, problems: Iterable[Problem] = ()):
+    def __init__(self, max_workers: int, problems: Iterable[Problem] = (), nice: int = 0):
         payloads = dict(_pickled(p) for p in problems)
         #: SHA-256 digests of the problems every worker holds.
         self.installed = frozenset(payloads)
         super().__init__(
             max_workers=max_workers,
             initializer=_worker_init,
-            initargs=(os.getpid(), payloads),
+            initargs=(os.getpid(), payloads, int(nice)),
         )
 
     def terminate(self) -> None:
@@ -286,6 +291,7 @@ def make_executor(
     kind: str | None = "processes",
     workers: int | None = None,
     problems: Iterable[Problem] = (),
+    nice: int = 0,
 ) -> Executor | None:
     """An executor for :func:`run_jobs`.
 
@@ -294,6 +300,7 @@ def make_executor(
             ThreadPoolExecutor) or "none"/None (run in this process).
         workers: Number of workers (default: the number of cores); 1 means None.
         problems: Problems the process pool's workers install at start.
+        nice: How much lower the process pool's workers run (:class:`ProblemPool`).
 
     Returns:
         The executor, or None (run in-process). Shut it down after use.
@@ -308,7 +315,7 @@ def make_executor(
         return None
     if kind == "threads":
         return ThreadPoolExecutor(max_workers=n)
-    return ProblemPool(n, problems)
+    return ProblemPool(n, problems, nice=nice)
 
 
 def stop_executor(executor: Executor | None, interrupted: bool = False) -> None:
