@@ -213,8 +213,12 @@ def _solve(geom, lo, hi, g_lo, g_hi, seg, leg, valid) -> np.ndarray:
         t_new = t - step
         inside = (t_new > lo) & (t_new < hi) & np.isfinite(t_new)
         t_new = np.where(inside, t_new, 0.5 * (lo + hi))
-        t_new = np.where(g == 0.0, t, t_new)
-        done = (np.abs(t_new - t) <= tol) | (hi - lo <= tol)
+        # Converged at t: g is zero, or Newton's step is below the tolerance (its target
+        # can then fall a round-off outside the bracket, which t has just become an end of:
+        # bisecting there would restart from the bracket's middle).
+        converged = (g == 0.0) | (np.abs(step) <= tol)
+        t_new = np.where(converged, t, t_new)
+        done = converged | (np.abs(t_new - t) <= tol) | (hi - lo <= tol)
         t = np.where(todo, t_new, t)
         todo &= ~done
         if not todo.any():
