@@ -151,29 +151,39 @@ def test_a_failed_build_falls_back_to_the_jit_says_why_once_and_is_not_retried(
     assert np.isfinite(scores.msr).all()
 
 
+def _score_through_the_jit(problem: Problem, then=lambda: None):
+    """Score with the kernels' caches cleared, checking that the paper kernel's scorer is
+    numba's dispatcher (no module could be had), ``then`` called once that is decided."""
+    import importlib
+
+    aot.entry.cache_clear()
+    kernels.scorer.cache_clear()
+    try:
+        assert aot.entry("paper") is None
+        then()
+        scores = problem.score(0.4, [0.2, 0.3], [0.7, 0.7])
+        assert kernels.scorer("paper").args == (
+            importlib.import_module("gaitplan.kernels.paper")._score_all,
+        )
+    finally:
+        aot.entry.cache_clear()
+        kernels.scorer.cache_clear()
+    return scores
+
+
 def test_a_cache_folder_that_cannot_be_written_falls_back_to_the_jit(
     problems, tmp_path, monkeypatch
 ):
     """A cache folder that cannot be made (here below a regular file: a read-only cache is
     the same error, which root is exempt from) is a failed build like any other: one
     warning naming the folder, the JIT scores, no exception."""
-    import importlib
 
     blocker = tmp_path / "not-a-folder"
     blocker.write_text("")
     monkeypatch.setattr(aot, "cache_root", lambda: blocker / "aot")
-    aot.entry.cache_clear()
-    kernels.scorer.cache_clear()
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            scores = problems["paper/paper"].score(0.4, [0.2, 0.3], [0.7, 0.7])
-            assert kernels.scorer("paper").args == (
-                importlib.import_module("gaitplan.kernels.paper")._score_all,
-            )
-    finally:
-        aot.entry.cache_clear()
-        kernels.scorer.cache_clear()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scores = _score_through_the_jit(problems["paper/paper"])
     notes = [str(w.message) for w in caught if issubclass(w.category, aot.AheadOfTimeWarning)]
     assert len(notes) == 1 and "cannot write the cache folder" in notes[0]
     assert str(blocker) in notes[0]
@@ -184,7 +194,6 @@ def test_a_cache_folder_that_cannot_be_written_falls_back_to_the_jit(
 def test_no_home_folder_to_cache_in_falls_back_to_the_jit(problems, monkeypatch):
     """Where the cache would go below the home folder and none can be found (Path.home()
     raises RuntimeError), the JIT scores, without an exception."""
-    import importlib
     from pathlib import Path
 
     def no_home():
@@ -194,18 +203,7 @@ def test_no_home_folder_to_cache_in_falls_back_to_the_jit(problems, monkeypatch)
     monkeypatch.setattr(aot, "_HERE", Path("/proc/no-such-folder"))  # not writable
     monkeypatch.setattr(Path, "home", staticmethod(no_home))
     monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
-    aot.entry.cache_clear()
-    kernels.scorer.cache_clear()
-    try:
-        assert aot.entry("paper") is None
-        monkeypatch.undo()  # the JIT's own cache where it was
-        scores = problems["paper/paper"].score(0.4, [0.2, 0.3], [0.7, 0.7])
-        assert kernels.scorer("paper").args == (
-            importlib.import_module("gaitplan.kernels.paper")._score_all,
-        )
-    finally:
-        aot.entry.cache_clear()
-        kernels.scorer.cache_clear()
+    scores = _score_through_the_jit(problems["paper/paper"], then=monkeypatch.undo)
     assert np.isfinite(scores.msr).all()
 
 

@@ -348,6 +348,19 @@ def _uniform_tables(bnd, om, k, n, pre, at):
 
 
 @nb.njit(cache=True, inline="always")
+def _sample_exps(kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd):
+    """exp(+-om t) and the swing's (cos, sin)(k t) at a sample of kind kd (:func:`_grid_kind`):
+    at the next uniform time the recurrences' values (e_u, ie_u, c_u, s_u), which advance by
+    (r_u, ir_u) and the rotation (cd, sd); at boundary -1 - kd the tables of :func:`_tables`.
+    Returns (ey, iey, cu, su) and the recurrences' values for the next sample."""
+    if kd >= 0:
+        c_n, s_n = c_u * cd - s_u * sd, s_u * cd + c_u * sd
+        return e_u, ie_u, c_u, s_u, e_u * r_u, ie_u * ir_u, c_n, s_n
+    b = -1 - kd
+    return pre[_P_EB + b], pre[_P_IEB + b], pre[_P_CB + b], pre[_P_SB + b], e_u, ie_u, c_u, s_u
+
+
+@nb.njit(cache=True, inline="always")
 def _state_e(tab, om, t, seg, ex, iex, ey, iey):
     """:func:`_state` given its exponentials: ex, iex = exp(+-om (t - t0_seg)) for x and
     ey, iey = exp(+-om t) for y; returns (x, y, xd, yd, xdd, ydd, p, q)."""
@@ -452,19 +465,9 @@ def _reach_grid_e(tab, om, S, C, t_ss, zc, tg, sg, kg, pre, soles, offs, fgg):
         t = tg[i]
         seg = sg[i]
         kd = kg[i]
-        if kd >= 0:
-            ey = e_u
-            iey = ie_u
-            cu = c_u
-            su = s_u
-            e_u *= r_u
-            ie_u *= ir_u
-            c_u, s_u = c_u * cd - s_u * sd, s_u * cd + c_u * sd
-        else:
-            ey = pre[_P_EB - 1 - kd]
-            iey = pre[_P_IEB - 1 - kd]
-            cu = pre[_P_CB - 1 - kd]
-            su = pre[_P_SB - 1 - kd]
+        ey, iey, cu, su, e_u, ie_u, c_u, s_u = _sample_exps(
+            kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd
+        )
         x, y, xd, yd, xdd, ydd, _, _ = _state_e(
             tab, om, t, seg, ey * pre[_P_XF + seg], iey * pre[_P_XFI + seg], ey, iey
         )
@@ -999,19 +1002,9 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
             seg = ss[i]
             kd = ks[i]
             ph = _phase(seg)
-            if kd >= 0:  # the next uniform time
-                ey = e_u
-                iey = ie_u
-                cu = c_u
-                su = s_u
-                e_u *= r_u
-                ie_u *= ir_u
-                c_u, s_u = c_u * cd - s_u * sd, s_u * cd + c_u * sd
-            else:  # boundary -1 - kd
-                ey = pre[_P_EB - 1 - kd]
-                iey = pre[_P_IEB - 1 - kd]
-                cu = pre[_P_CB - 1 - kd]
-                su = pre[_P_SB - 1 - kd]
+            ey, iey, cu, su, e_u, ie_u, c_u, s_u = _sample_exps(
+                kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd
+            )
             x, y, xd, yd, xdd, ydd, p, q = _state_e(
                 tab, om, t, seg, ey * pre[_P_XF + seg], iey * pre[_P_XFI + seg], ey, iey
             )
