@@ -575,13 +575,21 @@ def _box_sdf(px, py, hx, hy):
 
 
 @nb.njit(cache=True, inline="always")
-def _hull_sdf(px, py, S, W, hx, hy):
+def _hull_vertices(S, W, hx, hy):
+    """The DSP support hull's six vertices (x, y), in order around it: the two soles'
+    rectangles (half sizes hx, hy) at (-S, -W/2) and (0, W/2) and the edges joining them."""
     ax = -S
     ay = -0.5 * W
     bx = 0.0
     by = 0.5 * W
     vx = (ax + hx, bx + hx, bx + hx, bx - hx, ax - hx, ax - hx)
     vy = (ay - hy, by - hy, by + hy, by + hy, ay + hy, ay - hy)
+    return vx, vy
+
+
+@nb.njit(cache=True, inline="always")
+def _hull_sdf(px, py, S, W, hx, hy):
+    vx, vy = _hull_vertices(S, W, hx, hy)
     dist = np.inf
     inside = True
     for i in range(6):
@@ -610,12 +618,7 @@ def _hull_prep(S, W, hx, hy, hull):
     """The DSP hull's edges for :func:`_hull_sdf_pre` into hull (6, 5): per edge its start
     (x0, y0), its vector (ex, ey) and 1 / |e|^2 (1 where the edge is degenerate), as
     :func:`_hull_sdf` computes them at every sample."""
-    ax = -S
-    ay = -0.5 * W
-    bx = 0.0
-    by = 0.5 * W
-    vx = (ax + hx, bx + hx, bx + hx, bx - hx, ax - hx, ax - hx)
-    vy = (ay - hy, by - hy, by + hy, by + hy, ay + hy, ay - hy)
+    vx, vy = _hull_vertices(S, W, hx, hy)
     for i in range(6):
         x0 = vx[i]
         y0 = vy[i]
