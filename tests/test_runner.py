@@ -196,6 +196,8 @@ def test_dask_executor_runs_the_same_jobs(problems):
     distributed = pytest.importorskip("distributed")
     jobs = _jobs()[:3]
     serial = run_jobs(jobs, problems)
-    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2) as client:
+    with distributed.Client(
+        processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None
+    ) as client:  # (no dashboard: it would bind port 8787, which a concurrent run may hold)
         via_dask = run_jobs(jobs, problems, client.get_executor())
     assert _summary(serial) == _summary(via_dask)
