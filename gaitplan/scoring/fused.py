@@ -344,8 +344,8 @@ class PhysicalInputs:
         the verdicts' tolerance (the smallest where two constraints share a kind), past which
         a candidate is infeasible whatever the rest of its step holds; +inf for the others."""
         stop = np.full(physical_layout.N_KIND, np.inf)
-        for c in self.constraints:
-            stop[c.kind] = min(stop[c.kind], c.limit + self.tolerance)
+        for kind, threshold in zip(self.kinds, self.thresholds, strict=True):
+            stop[kind] = min(stop[kind], threshold)
         return stop
 
     @functools.cached_property
@@ -357,6 +357,12 @@ class PhysicalInputs:
     def limits(self) -> np.ndarray:
         """(C,) the constraints' limits."""
         return np.array([c.limit for c in self.constraints], dtype=float)
+
+    @functools.cached_property
+    def thresholds(self) -> np.ndarray:
+        """(C,) each constraint's limit plus the verdicts' tolerance: it holds where its worst
+        value is at most this (also the kernel's stop, :attr:`stop_when_infeasible`)."""
+        return self.limits + self.tolerance
 
     @functools.cached_property
     def scales(self) -> np.ndarray:
@@ -601,8 +607,7 @@ def fused_feasible_msr(problem: Problem, speed, S, z) -> np.ndarray | None:
     out = _run_physical(inputs, speed, S, z, False, inputs.stop_when_infeasible)
     if out is None:
         return None
-    scores = _physical_outputs(inputs, S, z, out)  # STOPPED: no motion, infeasible
-    return np.where(scores.feasible, scores.msr, np.inf)
+    return _physical_outputs(inputs, S, z, out).feasible_msr()  # STOPPED: no motion
 
 
 def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> Scores | None:
@@ -626,7 +631,7 @@ def _physical_outputs(inputs: PhysicalInputs, S, z, out: np.ndarray) -> Scores:
     # motion for those judged on it), verdicts and margins as worst_over_step.
     worst = out[:, kr.WORST + inputs.kinds].T.copy()
     when = out[:, kr.TIME + inputs.kinds].T.copy()
-    ok = worst <= inputs.limits[:, None] + inputs.tolerance
+    ok = worst <= inputs.thresholds[:, None]
     margin = (inputs.limits[:, None] - worst) / inputs.scales[:, None]
     ok[inputs.on_motion] |= ~motion
     g = inputs.gc_index  # no motion although GC holds: GC fails

@@ -594,8 +594,7 @@ class Problem:
         fused = fused_feasible_msr(self, speed, S, z)
         if fused is not None:
             return fused
-        s = self.score(speed, S, z)
-        return np.where(s.feasible, s.msr, np.inf)
+        return self.score(speed, S, z).feasible_msr()
 
     def evaluate(self, speed: float, step_length: float, com_height: float) -> EvalResult:
         """One candidate with its sampled trajectories and per-joint energies.

@@ -69,6 +69,10 @@ class Scores:
     time: Mapping[str, np.ndarray]
     margin: Mapping[str, np.ndarray]
 
+    def feasible_msr(self) -> np.ndarray:
+        """J where the candidate is feasible, +inf elsewhere (what a search minimises)."""
+        return np.where(self.feasible, self.msr, np.inf)
+
     @staticmethod
     def concatenate(parts: Sequence[Scores]) -> Scores:
         """Join scores of several batches in order."""

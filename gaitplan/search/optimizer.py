@@ -167,7 +167,7 @@ class _Objective:
         if len(self._msr) + len(S) > self.MEMO_SIZE:
             self._msr.clear()
         keys = zip(s.step_length.tolist(), s.com_height.tolist(), strict=True)
-        self._msr.update(zip(keys, np.where(s.feasible, s.msr, np.inf).tolist(), strict=True))
+        self._msr.update(zip(keys, s.feasible_msr().tolist(), strict=True))
         return s
 
     def msr(self, S: np.ndarray, z: np.ndarray) -> np.ndarray:
