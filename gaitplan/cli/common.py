@@ -474,7 +474,8 @@ def exit_program(status: int) -> NoReturn:
     threads of process pools, which the commands have shut down or, interrupted, killed:
     the normal exit's join of such a thread after its workers were killed can raise in
     ``concurrent.futures.process._python_exit`` (a traceback after the one-line message)
-    or block for good (CPython 3.11; seen once each in 5 runs of the suite).
+    or block for good (CPython 3.11; seen once each in 5 runs of the suite). Before it ends,
+    gaitplan's bytecode is cached where Python would not cache it (:mod:`gaitplan.bytecode`).
     """
     import atexit
     import os
@@ -492,6 +493,9 @@ def exit_program(status: int) -> NoReturn:
         status = status or EXIT_BROKEN_PIPE
     sys.stderr.flush()
     atexit._run_exitfuncs()
+    from gaitplan import bytecode
+
+    bytecode.cache()  # once: later runs import gaitplan without compiling it
     os._exit(status)
 
 
