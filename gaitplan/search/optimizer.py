@@ -433,7 +433,10 @@ def _follow_reach(
     (s_lo, s_hi), z_lo = bounds.step_length, bounds.com_height[0]
     best, m_best = x, _feasible_msr(obj, *x)
     for half in (1e-2, 1e-3, 1e-4, 1e-5):
-        z = np.unique(np.clip(best[1] + np.linspace(-half, half, 21), z_lo, reach.z_top))
+        z = np.clip(best[1] + np.linspace(-half, half, 21), z_lo, reach.z_top)
+        # sorted: drop the repeats the clip made (np.unique would import numpy.ma, about
+        # 40 ms in each worker's first job)
+        z = z[np.r_[True, z[1:] != z[:-1]]]
         S = np.clip(reach.exact_s_max(obj, z, bounds) - 1e-7, s_lo, s_hi)
         m = obj.msr(S, z)
         i = int(np.argmin(m))
