@@ -375,6 +375,32 @@ class PhysicalInputs:
         return np.array([c.motion for c in self.constraints], dtype=bool)
 
     @functools.cached_property
+    def worst_when_columns(self) -> np.ndarray:
+        """(2C,) the kernel's output columns of the constraints' worst values, then times."""
+        kr = physical_layout
+        return np.concatenate([kr.WORST + self.kinds, kr.TIME + self.kinds])
+
+    @functools.cached_property
+    def thresholds_column(self) -> np.ndarray:
+        """(C, 1) :attr:`thresholds`, against a (C, K) block."""
+        return self.thresholds[:, None]
+
+    @functools.cached_property
+    def limits_column(self) -> np.ndarray:
+        """(C, 1) :attr:`limits`."""
+        return self.limits[:, None]
+
+    @functools.cached_property
+    def scales_column(self) -> np.ndarray:
+        """(C, 1) :attr:`scales`."""
+        return self.scales[:, None]
+
+    @functools.cached_property
+    def on_motion_column(self) -> np.ndarray:
+        """(C, 1) :attr:`on_motion`."""
+        return self.on_motion[:, None]
+
+    @functools.cached_property
     def gc_index(self) -> int:
         """The pruning constraint's position among the constraints."""
         return self.constraints.index(self.gc)
@@ -619,31 +645,36 @@ def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> S
 
 
 def _physical_outputs(inputs: PhysicalInputs, S, z, out: np.ndarray) -> Scores:
-    """The scores in the physical kernel's output ``out``."""
+    """The scores in the physical kernel's output ``out`` (a few numpy calls on small
+    arrays: for a lone candidate their count, not their size, is the cost)."""
     from gaitplan.scoring.results import NamedRows, Scores
 
     kr = physical_layout
     status = out[:, kr.STATUS]
     motion = status == kr.OK
-    failed = status == kr.UNREACHABLE  # the legs reach (GC holds) but the placement fails
     msr = out[:, kr.MSR].copy()
-    # All constraints at once, (C, K): worst and time as the kernel gives them (NaN without a
-    # motion for those judged on it), verdicts and margins as worst_over_step.
-    worst = out[:, kr.WORST + inputs.kinds].T.copy()
-    when = out[:, kr.TIME + inputs.kinds].T.copy()
-    ok = worst <= inputs.thresholds[:, None]
-    margin = (inputs.limits[:, None] - worst) / inputs.scales[:, None]
-    ok[inputs.on_motion] |= ~motion
-    g = inputs.gc_index  # no motion although GC holds: GC fails
-    ok[g] &= ~failed
-    margin[g] = np.where(failed, np.minimum(margin[g], 0.0), margin[g])
+    # All constraints at once, (C, K) blocks of one (2C, K) copy: worst and time as the
+    # kernel gives them (NaN without a motion for those judged on it), verdicts and margins
+    # as worst_over_step.
+    worst_when = out[:, inputs.worst_when_columns].T.copy()
+    nc = inputs.kinds.shape[0]
+    worst, when = worst_when[:nc], worst_when[nc:]
+    ok = worst <= inputs.thresholds_column
+    ok |= inputs.on_motion_column > motion  # judged on a motion that is not there
+    margin = (inputs.limits_column - worst) / inputs.scales_column
+    failed = status == kr.UNREACHABLE  # the legs reach (GC holds) but the placement fails
+    if failed.any():  # no motion although GC holds: GC fails
+        g = inputs.gc_index
+        ok[g] &= ~failed
+        margin[g] = np.where(failed, np.minimum(margin[g], 0.0), margin[g])
     index = inputs.index
+    motion &= ok.all(axis=0)
     return Scores(
         step_length=np.array(S, dtype=float).reshape(-1),
         com_height=np.array(z, dtype=float).reshape(-1),
         msr=msr,
         energy=out[:, kr.ENERGY].copy(),
-        feasible=motion & np.isfinite(msr) & ok.all(axis=0),
+        feasible=motion & np.isfinite(msr),
         ok=NamedRows(index, ok),
         worst=NamedRows(index, worst),
         time=NamedRows(index, when),
