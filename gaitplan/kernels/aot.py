@@ -178,18 +178,26 @@ def _load(model: str, path: Path):
 
 def _checked(model: str, fn):
     """``fn`` behind a check of its arguments against :data:`SIGNATURES` (a compiled
-    signature reads any array of the right item size as its own type and layout)."""
+    signature reads any array of the right item size as its own type and layout).
+
+    The arrays a problem packs once (the robot's, passed at every call) are checked at
+    their first call only: the last array checked at each position is kept, and the same
+    object there again is not checked again (gaitplan never reassigns an array's dtype,
+    shape or strides in place, the only ways its checked properties could change)."""
     arrays = tuple(
         (i, name, dtype, rank) for i, (name, dtype, rank) in enumerate(SIGNATURES[model]) if rank
     )
     n_args = len(SIGNATURES[model])
     ndarray = np.ndarray
+    checked = [None] * n_args
 
     def score_all(*args):
         if len(args) != n_args:
             raise TypeError(f"{model} kernel: {len(args)} arguments, expected {n_args}")
         for i, name, dtype, rank in arrays:
             a = args[i]
+            if a is checked[i]:
+                continue
             # flags.carray: C-ordered, aligned and writeable
             if not (
                 type(a) is ndarray
@@ -201,6 +209,7 @@ def _checked(model: str, fn):
                     f"{model} kernel: argument {name} must be a writeable, aligned, "
                     f"C-ordered {dtype} array of rank {rank}"
                 )
+            checked[i] = a
         fn(*args)
 
     return score_all
