@@ -9,7 +9,7 @@ import pytest
 
 from gaitplan.scoring.constraints import CONSTRAINT_NAMES
 from gaitplan.search.optimizer import FeasibilityMap, Optimum
-from gaitplan.viz.plots import SweepFigure, feasibility_figure, sweep_figure
+from gaitplan.viz.plots import feasibility_figure, sweep_figure
 
 pytest.importorskip("matplotlib")
 
@@ -150,30 +150,3 @@ def test_every_cut_of_a_map_has_a_colour_of_its_own():
     grid = SimpleNamespace(ok=dict.fromkeys(names), constraints=())
     colours = [colour for _, colour in cut_styles(grid)]
     assert len(set(colours)) == len(names)
-
-
-def _pixels(fig) -> np.ndarray:
-    fig.canvas.draw()
-    return np.asarray(fig.canvas.buffer_rgba()).copy()
-
-
-def test_fig6_shown_again_is_the_figure_drawn_anew(falling):
-    """The main job draws Fig. 6 on one kept figure (SweepFigure.show, after an empty
-    draw): each set of optima shown in turn gives the pixels of a new figure of them, the
-    limits, the constant labels, the star and the legend of the optima before gone."""
-    interior = [_optimum(v, (v - 1.1) ** 2 + 0.1, s=0.1 + 0.1 * v, z=0.8 - 0.02 * v)
-                for v in np.round(np.arange(0.1, 2.01, 0.1), 2)]  # fmt: skip
-    slow_only = [o if o.speed < 0.95 else _optimum(o.speed, np.nan, np.nan, np.nan)
-                 for o in interior]  # fmt: skip
-    nothing = [_optimum(o.speed, np.nan, np.nan, np.nan) for o in interior]
-    kept = SweepFigure()
-    _pixels(kept.fig)
-    try:
-        for optima in (falling, interior, nothing, slow_only, falling[:5], falling):
-            new = sweep_figure(optima)
-            try:
-                assert np.array_equal(_pixels(kept.show(optima).fig), _pixels(new))
-            finally:
-                _close(new)
-    finally:
-        _close(kept.fig)

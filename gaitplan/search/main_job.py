@@ -299,30 +299,17 @@ def _box_centre(bounds: Bounds) -> tuple[float, float]:
     return (sum(bounds.step_length) / 2, sum(bounds.com_height) / 2)
 
 
-#: The plot process's Fig. 6, built and drawn once while the sweep runs (_prepare_plots).
-_fig6 = None
+def _import_matplotlib() -> None:
+    import matplotlib
 
-
-def _prepare_plots() -> None:
-    """In the plot process, before any plot is asked for: import matplotlib and draw an
-    empty Fig. 6 (a figure drawn again costs about two thirds of a new one: its ticks and
-    texts exist), which :func:`_plot` then shows the optima in."""
-    global _fig6
-    from gaitplan.viz.plots import SweepFigure
-
-    _fig6 = SweepFigure()
-    _fig6.fig.canvas.draw()
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
 
 
 def _plot(kind: str, path: Path, *args) -> None:
-    from gaitplan.viz.plots import plot_feasibility, plot_sweep, save_figure
+    from gaitplan.viz.plots import plot_feasibility, plot_sweep
 
-    if kind == "fig5":
-        plot_feasibility(args[0], path, *args[1:])
-    elif _fig6 is not None:
-        save_figure(_fig6.show(args[0]).fig, path)
-    else:
-        plot_sweep(args[0], path)
+    (plot_feasibility if kind == "fig5" else plot_sweep)(*args[:1], path, *args[1:])
 
 
 def _bare(optimum: Optimum | None) -> Optimum | None:
@@ -335,7 +322,7 @@ class _Plotter:
 
     def __init__(self):
         self.pool = ProblemPool(1)
-        self.pool.submit(_prepare_plots)  # forks the process now
+        self.pool.submit(_import_matplotlib)  # forks the process now
         self.fig5: Future | None = None
         #: Fig. 6 drawn ahead: (its future, the positions of the speeds it took as infeasible).
         self.fig6_ahead: tuple[Future, list[int]] | None = None

@@ -54,8 +54,7 @@ def _pyplot():
     return plt
 
 
-def save_figure(fig, path: str | os.PathLike[str]) -> Path:
-    """Write ``fig`` as the PNG ``path``, whole or not at all (a temporary file renamed)."""
+def _save(fig, path: str | os.PathLike[str]) -> Path:
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=120)
@@ -67,7 +66,7 @@ def plot_sweep(optima: Sequence[Optimum], path: str | os.PathLike[str], title: s
     """Minimum MSR, optimal S and optimal z_c against V (Fig. 6)."""
     plt = _pyplot()
     fig = sweep_figure(optima, title)
-    out = save_figure(fig, path)
+    out = _save(fig, path)
     plt.close(fig)
     return out
 
@@ -84,79 +83,45 @@ def sweep_figure(optima: Sequence[Optimum], title: str = ""):
     lowest MSR is starred; when it lies at an end of the speed range the legend
     says so, since the range does not show a minimum there.
     """
-    return SweepFigure(title).show(optima).fig
-
-
-class SweepFigure:
-    """Fig. 6 as a figure kept to be drawn again with other optima (:meth:`show`).
-
-    Drawing a new figure costs about twice what drawing it again does (its ticks, texts
-    and lines are made at the first draw), so the main job's plot process builds and
-    draws this one while the sweep runs and only shows the last optima once they are in.
-    :meth:`show` gives what :func:`sweep_figure` of the same optima gives.
-    """
-
-    def __init__(self, title: str = ""):
-        self.title = title
-        plt = _pyplot()
-        self.fig, self.axes = plt.subplots(3, 1, figsize=(6, 8), sharex=True)
-        self.lines = []
-        for ax, label in zip(
-            self.axes, ("min MSR J* [-]", "optimal S* [m]", "optimal z_c* [m]"), strict=True
-        ):
-            (line,) = ax.plot([], [], "o-", ms=4)
-            self.lines.append(line)
-            ax.set_ylabel(label)
-            ax.grid(alpha=0.3)
-            ax.ticklabel_format(axis="y", useOffset=False)
-        self.axes[-1].set_xlabel("mean forward speed V [m/s]")
-        self.fig.suptitle(title or "Optimal gait against speed (cf. paper Fig. 6)")
-        # Fixed margins: a layout engine (tight_layout) draws the figure once more to
-        # measure its texts, which costs about as much as the save; the labels are short.
-        self.fig.subplots_adjust(left=0.14, right=0.97, bottom=0.07, top=0.94, hspace=0.12)
-        self._shown: list | None = None  # the artists of the optima shown (texts, star, legend)
-
-    def show(self, optima: Sequence[Optimum]) -> SweepFigure:
-        """Show ``optima`` (in place of those shown before)."""
-        v = np.array([o.speed for o in optima])
-        msr = np.array([o.msr for o in optima])
-        s = np.array([o.step_length for o in optima])
-        z = np.array([o.com_height for o in optima])
-        if self._shown is not None and not all(np.isfinite(y).any() for y in (msr, s, z)):
-            # a panel without a point keeps the limits it had: start from a new figure
-            _pyplot().close(self.fig)
-            self.__init__(self.title)
-        for artist in self._shown or ():
-            artist.remove()
-        self._shown = []
-        for ax, line, y, unit in zip(self.axes, self.lines, (msr, s, z), ("", " m", " m"),
-                                     strict=True):  # fmt: skip
-            line.set_data(v, y)
-            ax.relim()
-            ax.set_autoscaley_on(True)
-            ax.autoscale_view()
-            if np.isfinite(y).any():
-                lo, hi = np.nanmin(y), np.nanmax(y)
-                ax.set_ylim(min(0.0, lo * 1.1), max(hi * 1.15, 1e-9))
-                if hi - lo <= _CONSTANT * max(abs(hi), 1e-12):
-                    self._shown.append(ax.text(
-                        0.02, 0.9, f"constant: {hi:.4g}{unit} at every speed",
-                        transform=ax.transAxes, va="top",
-                    ))  # fmt: skip
-        if np.isfinite(msr).any():
-            i = int(np.nanargmin(msr))
-            finite = np.flatnonzero(np.isfinite(msr))
-            if i in (finite[0], finite[-1]) and finite.size > 1:
-                end = "fastest" if i == finite[-1] else "slowest"
-                label = (
-                    f"lowest at the {end} speed of the range ({v[i]:.2f} m/s): no minimum inside"
-                )
-            else:
-                label = f"lowest at V = {v[i]:.2f} m/s"
-            (star,) = self.axes[0].plot(v[i], msr[i], "r*", ms=12, label=label, clip_on=False,
-                                        zorder=5)  # fmt: skip
-            self._shown += [star, self.axes[0].legend(fontsize=8)]
-        return self
+    plt = _pyplot()
+    v = np.array([o.speed for o in optima])
+    msr = np.array([o.msr for o in optima])
+    s = np.array([o.step_length for o in optima])
+    z = np.array([o.com_height for o in optima])
+    fig, axes = plt.subplots(3, 1, figsize=(6, 8), sharex=True)
+    for ax, y, label, unit in zip(
+        axes,
+        (msr, s, z),
+        ("min MSR J* [-]", "optimal S* [m]", "optimal z_c* [m]"),
+        ("", " m", " m"),
+        strict=True,
+    ):
+        ax.plot(v, y, "o-", ms=4)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.ticklabel_format(axis="y", useOffset=False)
+        if np.isfinite(y).any():
+            lo, hi = np.nanmin(y), np.nanmax(y)
+            ax.set_ylim(min(0.0, lo * 1.1), max(hi * 1.15, 1e-9))
+            if hi - lo <= _CONSTANT * max(abs(hi), 1e-12):
+                ax.text(0.02, 0.9, f"constant: {hi:.4g}{unit} at every speed",
+                        transform=ax.transAxes, va="top")  # fmt: skip
+    if np.isfinite(msr).any():
+        i = int(np.nanargmin(msr))
+        finite = np.flatnonzero(np.isfinite(msr))
+        if i in (finite[0], finite[-1]) and finite.size > 1:
+            end = "fastest" if i == finite[-1] else "slowest"
+            label = f"lowest at the {end} speed of the range ({v[i]:.2f} m/s): no minimum inside"
+        else:
+            label = f"lowest at V = {v[i]:.2f} m/s"
+        axes[0].plot(v[i], msr[i], "r*", ms=12, label=label, clip_on=False, zorder=5)
+        axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("mean forward speed V [m/s]")
+    fig.suptitle(title or "Optimal gait against speed (cf. paper Fig. 6)")
+    # Fixed margins: a layout engine (tight_layout) draws the figure once more to measure
+    # its texts, which costs about as much as the save; the labels here are all short.
+    fig.subplots_adjust(left=0.14, right=0.97, bottom=0.07, top=0.94, hspace=0.12)
+    return fig
 
 
 def plot_feasibility(
@@ -169,7 +134,7 @@ def plot_feasibility(
     """Write :func:`feasibility_figure` to the PNG ``path`` (Fig. 5)."""
     plt = _pyplot()
     fig = feasibility_figure(grid, optimum, slices, title)
-    out = save_figure(fig, path)
+    out = _save(fig, path)
     plt.close(fig)
     return out
 

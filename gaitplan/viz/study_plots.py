@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitplan.studies.records import Fig7Study, Fig8Study
-from gaitplan.viz.plots import _pyplot, save_figure
+from gaitplan.viz.plots import _pyplot, _save
 
 
 def plot_eta(study: Fig7Study, path: str | os.PathLike[str], title: str = "") -> Path:
@@ -39,7 +39,7 @@ def plot_eta(study: Fig7Study, path: str | os.PathLike[str], title: str = "") ->
     axes[-1].set_xlabel("ZMP allowance eta [%] (0: fixed ZMP)")
     fig.suptitle(title or f"Optimum against eta at V = {study.speed:.2f} m/s (cf. paper Fig. 7)")
     fig.tight_layout()
-    out = save_figure(fig, path)
+    out = _save(fig, path)
     plt.close(fig)
     return out
 
@@ -71,6 +71,6 @@ def plot_methods(study: Fig8Study, path: str | os.PathLike[str], title: str = ""
     ax.legend()
     fig.suptitle(title or "Proposed vs natural-ZMP baselines (cf. paper Fig. 8)")
     fig.tight_layout()
-    out = save_figure(fig, path)
+    out = _save(fig, path)
     plt.close(fig)
     return out

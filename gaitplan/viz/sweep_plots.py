@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitplan.sweeps.summary import DesignSummary, ranked
-from gaitplan.viz.plots import _pyplot, save_figure
+from gaitplan.viz.plots import _pyplot, _save
 
 #: How many of the cheapest designs the MSR plot highlights.
 HIGHLIGHT = 5
@@ -45,7 +45,7 @@ def plot_msr_vs_speed(
     if best:
         ax.legend(fontsize=8)
     fig.tight_layout()
-    out = save_figure(fig, path)
+    out = _save(fig, path)
     plt.close(fig)
     return out
 
@@ -76,7 +76,7 @@ def plot_top_speed(summaries: Sequence[DesignSummary], path: str | os.PathLike[s
     ax.set_title("Top feasible speed of each design (of the swept speeds)")
     ax.grid(alpha=0.3, axis="x")
     fig.tight_layout()
-    out = save_figure(fig, path)
+    out = _save(fig, path)
     plt.close(fig)
     return out
 
@@ -107,7 +107,7 @@ def plot_pareto(summaries: Sequence[DesignSummary], path: str | os.PathLike[str]
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    out = save_figure(fig, path)
+    out = _save(fig, path)
     plt.close(fig)
     return out
 
