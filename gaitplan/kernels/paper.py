@@ -921,8 +921,9 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
     sg, iat = _view(iwork, iat, (nbk,))
     ks, iat = _view(iwork, iat, (n,))
     kg, iat = _view(iwork, iat, (nbk,))
-    li, at = _view(work, at, (2, n, 9))
-    la, at = _view(work, at, (2, n, 9))
+    # the IK pass's inputs and outputs per leg and quantity, contiguous over the samples
+    li, at = _view(work, at, (2, 9, n))
+    la, at = _view(work, at, (2, 9, n))
     if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
         for k in range(S.shape[0]):
             out[k, STATUS] = INVALID
@@ -1056,26 +1057,28 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
                     swzd = 0.0
                 f0 = fsign * xdd
                 f1 = fsign * ydd
-                li[0, i, 0] = legs[0, 3] - x
-                li[0, i, 1] = dl1 - y
-                li[0, i, 2] = dl2
-                li[0, i, 3] = -xd
-                li[0, i, 4] = -yd
-                li[0, i, 5] = 0.0
-                li[0, i, 6] = w * f0
-                li[0, i, 7] = w * f1
-                li[0, i, 8] = w * f2
-                li[1, i, 0] = swx + legs[1, 3] - x
-                li[1, i, 1] = dr1 - y
-                li[1, i, 2] = swz + legs[1, 5] - z
-                li[1, i, 3] = swxd - xd
-                li[1, i, 4] = -yd
-                li[1, i, 5] = swzd
-                li[1, i, 6] = (1 - w) * f0
-                li[1, i, 7] = (1 - w) * f1
-                li[1, i, 8] = (1 - w) * f2
+                li[0, 0, i] = legs[0, 3] - x
+                li[0, 1, i] = dl1 - y
+                li[0, 2, i] = dl2
+                li[0, 3, i] = -xd
+                li[0, 4, i] = -yd
+                li[0, 5, i] = 0.0
+                li[0, 6, i] = w * f0
+                li[0, 7, i] = w * f1
+                li[0, 8, i] = w * f2
+                li[1, 0, i] = swx + legs[1, 3] - x
+                li[1, 1, i] = dr1 - y
+                li[1, 2, i] = swz + legs[1, 5] - z
+                li[1, 3, i] = swxd - xd
+                li[1, 4, i] = -yd
+                li[1, 5, i] = swzd
+                li[1, 6, i] = (1 - w) * f0
+                li[1, 7, i] = (1 - w) * f1
+                li[1, 8, i] = (1 - w) * f2
         if reach:
-            # The IK pass, leg by leg (a loop of its own keeps its values in registers).
+            # The IK pass, leg by leg (a loop of its own keeps its values in registers):
+            # branch-free over arrays contiguous in the samples, LLVM's loop vectoriser
+            # runs it on four samples at once (the same operations, the same results).
             # Where a sample is out of reach the power is NaN and the motion fails: the
             # numpy path stops there, and nothing computed after it is read.
             for leg in range(2):
@@ -1085,21 +1088,21 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
                 ag = la[leg]
                 for i in range(n):
                     pw, s2, c2, Y, X, c4, s3, sphi, cphi = _leg_power(
-                        lg[i, 0], lg[i, 1], lg[i, 2], lg[i, 3], lg[i, 4], lg[i, 5],
-                        lg[i, 6], lg[i, 7], lg[i, 8], geo, cf, floor,
+                        lg[0, i], lg[1, i], lg[2, i], lg[3, i], lg[4, i], lg[5, i],
+                        lg[6, i], lg[7, i], lg[8, i], geo, cf, floor,
                     )  # fmt: skip
-                    ag[i, 0] = pw
-                    ag[i, 1] = s2
-                    ag[i, 2] = c2
-                    ag[i, 3] = Y
-                    ag[i, 4] = X
-                    ag[i, 5] = c4
-                    ag[i, 6] = s3
-                    ag[i, 7] = sphi
-                    ag[i, 8] = cphi
+                    ag[0, i] = pw
+                    ag[1, i] = s2
+                    ag[2, i] = c2
+                    ag[3, i] = Y
+                    ag[4, i] = X
+                    ag[5, i] = c4
+                    ag[6, i] = s3
+                    ag[7, i] = sphi
+                    ag[8, i] = cphi
             for i in range(n):
                 t = ts[i]
-                pw = la[0, i, 0] + la[1, i, 0]
+                pw = la[0, 0, i] + la[1, 0, i]
                 if not math.isfinite(pw):
                     ok_ik = False
                     break
@@ -1112,8 +1115,8 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
                     ag = la[leg]
                     for i in range(n):
                         _track_leg(
-                            trk, leg, ts[i], ag[i, 1], ag[i, 2], ag[i, 3], ag[i, 4],
-                            ag[i, 5], ag[i, 6], ag[i, 7], ag[i, 8],
+                            trk, leg, ts[i], ag[1, i], ag[2, i], ag[3, i], ag[4, i],
+                            ag[5, i], ag[6, i], ag[7, i], ag[8, i],
                         )  # fmt: skip
         fr_w = math.sqrt(a2_w) / grav if a2_w >= 0.0 else -np.inf
         q_leg0, t_leg0 = _leg_excess(trk, 0, qlims[0], ts[0])
