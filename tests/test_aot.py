@@ -270,7 +270,8 @@ def test_each_cpu_keeps_its_own_module_in_a_shared_cache(tmp_path, monkeypatch):
 
 def test_a_process_that_scores_through_the_module_never_imports_numba_or_scipy():
     """The point of the build: a fresh process scoring both models loads the modules and
-    imports neither numba nor SciPy (numba's JIT imports SciPy to find a BLAS)."""
+    imports neither numba nor SciPy (numba's JIT imports SciPy to find a BLAS), nor
+    importlib.metadata (the toolchain's release is read from its files)."""
     for model in ("paper", "physical"):
         _built(model)
     code = (
@@ -278,10 +279,26 @@ def test_a_process_that_scores_through_the_module_never_imports_numba_or_scipy()
         "from gaitplan.scoring.problem import ModelOptions, Problem\n"
         "for m in ('paper', 'physical'):\n"
         "    Problem(options=ModelOptions(model=m)).score(0.4, [0.2], [0.8])\n"
-        "print(' '.join(m for m in ('numba', 'scipy', 'llvmlite') if m in sys.modules))\n"
+        "heavy = ('numba', 'scipy', 'llvmlite', 'importlib.metadata')\n"
+        "print(' '.join(m for m in heavy if m in sys.modules))\n"
     )
     env = {k: v for k, v in os.environ.items() if k != aot.ENV}
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env
     )
+    assert out.stdout.strip() == "", out.stdout
+
+
+def test_the_toolchains_release_is_read_without_importing_it():
+    """The module's digest keys numba's and llvmlite's installed release (their versioneer
+    files, holding the version the installed metadata gives) without importing either."""
+    code = (
+        "import sys\n"
+        "from importlib import metadata\n"
+        "from gaitplan.kernels import aot\n"
+        "for dist in ('numba', 'llvmlite'):\n"
+        "    assert metadata.version(dist).encode() in aot._release(dist), dist\n"
+        "print(' '.join(m for m in ('numba', 'llvmlite') if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", out.stdout

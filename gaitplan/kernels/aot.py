@@ -13,7 +13,7 @@ that module in milliseconds, never importing numba.
   call: a compiled signature reinterprets what it is given.
 * It is cached beside numba's cache (``NUMBA_CACHE_DIR``, else the package's
   ``__pycache__`` where writable, else the user's cache folder), in a folder named
-  by a digest of the kernel's sources and the numba, llvmlite, NumPy and Python
+  by a digest of the kernel's sources and the releases of numba and llvmlite, NumPy and Python
   versions; a build goes to a temporary file renamed into place, so concurrent
   processes never load a partial one. On Linux it is compiled for this machine's CPU
   (as numba's JIT compiles: AVX and the like where the CPU has them, about 10 % faster
@@ -31,7 +31,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.machinery
-import importlib.metadata
 import importlib.util
 import os
 import platform
@@ -103,10 +102,26 @@ def digest(model: str) -> str:
     for name in _SOURCES[model]:
         h.update(name.encode() + b"\0" + (_HERE / name).read_bytes() + b"\0")
     for dist in ("numba", "llvmlite"):
-        h.update(importlib.metadata.version(dist).encode() + b"\0")
+        h.update(_release(dist) + b"\0")
     parts = (np.__version__, sys.version, platform.machine(), sysconfig.get_platform())
     h.update("\0".join(map(str, parts)).encode())
     return h.hexdigest()
+
+
+def _release(package: str) -> bytes:
+    """What identifies the installed release of ``package`` (numba, llvmlite): its
+    ``_version.py`` (versioneer's, holding the version and the revision it was built from),
+    found without importing the package; else its version from the installed metadata
+    (``importlib.metadata``, whose import alone costs a start about 30 ms)."""
+    spec = importlib.util.find_spec(package)
+    if spec is not None and spec.origin:
+        try:
+            return (Path(spec.origin).parent / "_version.py").read_bytes()
+        except OSError:
+            pass
+    from importlib import metadata
+
+    return metadata.version(package).encode()
 
 
 def cache_root() -> Path:
@@ -140,8 +155,9 @@ def entry(model: str):
         return None
     try:
         path = module_path(model)
-    except (OSError, RuntimeError, importlib.metadata.PackageNotFoundError):
-        return None  # (RuntimeError: Path.home() where no home folder can be found)
+    except (OSError, RuntimeError, ImportError):
+        return None  # (RuntimeError: Path.home() where no home folder can be found;
+        # ImportError: numba or llvmlite not installed, PackageNotFoundError among them)
     failed = path.parent / "failed.txt"
     if not path.exists():
         if failed.exists():

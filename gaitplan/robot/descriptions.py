@@ -39,7 +39,6 @@ is found with ``importlib.metadata``).
 from __future__ import annotations
 
 import dataclasses
-import importlib.metadata
 import os
 import sys
 import typing
@@ -254,6 +253,8 @@ def example_robot_data_dir() -> Path:
     Raises:
         RobotModelError: example-robot-data is not installed.
     """
+    import importlib.metadata  # here: its import costs every start about 30 ms
+
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError:
