@@ -13,8 +13,8 @@ that module in milliseconds, never importing numba.
   call: a compiled signature reinterprets what it is given.
 * It is cached beside numba's cache (``NUMBA_CACHE_DIR``, else the package's
   ``__pycache__`` where writable, else the user's cache folder), in a folder named
-  by a digest of the kernel's sources and the releases of numba and llvmlite, NumPy and Python
-  versions; a build goes to a temporary file renamed into place, so concurrent
+  by a digest of the kernel's sources, numba's and llvmlite's releases and the NumPy
+  and Python versions; a build goes to a temporary file renamed into place, so concurrent
   processes never load a partial one. On Linux it is compiled for this machine's CPU
   (as numba's JIT compiles: AVX and the like where the CPU has them, about 10 % faster
   than the platform's generic CPU, the same results to the bit), and the folder's name
