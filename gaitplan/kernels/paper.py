@@ -717,6 +717,13 @@ def _leg_power(d0, d1, d2, v0, v1, v2, f0, f1, f2, geo, cf, floor):
 
 
 @nb.njit(cache=True, inline="always")
+def _store_leg(ag, i, res):
+    """The outputs res of :func:`_leg_power` at sample i into ag (9, n)."""
+    for j in range(9):
+        ag[j, i] = res[j]
+
+
+@nb.njit(cache=True, inline="always")
 def _motor(a, b, c, tq, w, floor):
     """Motor power a tau^2 + b tau qd + c qd^2 of a joint, zero below floor (0 or -inf;
     NaN stays NaN)."""
@@ -774,30 +781,97 @@ def _track(trk, o, v, t, a, b, c):
 
 
 @nb.njit(cache=True, inline="always")
-def _track_leg(trk, leg, t, s2, c2, Y, X, c4, s3, sphi, cphi):
-    """Track one leg's joint angles at time t by surrogates, without atan2 or acos.
+def _track_leg(trk, leg, ts, ag, n):
+    """Track one leg's joint angles over the samples (times ts, the IK pass's outputs ag)
+    by surrogates, without atan2 or acos.
 
     theta2 = atan2(s2, c2) increases with s2 while c2 > 0 (|theta2| < pi/2), theta3 with
     s3 while X > 0, theta4 = acos(c4) decreases with c4, phi = theta3 + theta4 increases
     with sin phi while X > 0 and cos phi > 0 (then -pi/2 < phi < pi/2). The angles are
-    computed at the extremes only (:func:`_joint_excess`); elsewhere exactly, with atan2.
+    computed at the extremes only (:func:`_joint_excess`); elsewhere exactly, with atan2,
+    in a second loop that runs only where some sample needs it. The surrogates' extremes
+    stay in registers with their samples (a call in the loop would spill them; in trk an
+    update stores five numbers, and a surrogate moving monotonically updates at every
+    sample) and are recorded in trk as :func:`_track` records them after the loop.
     """
     o = leg * _TRK_LEG
-    if c2 > 0.0:
-        _track(trk, o, s2, t, s2, c2, 0.0)
-    else:
-        _track(trk, _TRK_EXACT + o, math.atan2(s2, c2), t, 0.0, 0.0, 0.0)
-    _track(trk, o + 20, -c4, t, Y, X, c4)
-    if X > 0.0:
-        _track(trk, o + 10, s3, t, Y, X, c4)
-        if cphi > 0.0:
-            _track(trk, o + 30, sphi, t, Y, X, c4)
+    hi0 = hi1 = hi2 = hi3 = -np.inf
+    lo0 = lo1 = lo2 = lo3 = np.inf
+    ih0 = ih1 = ih2 = ih3 = il0 = il1 = il2 = il3 = -1
+    exact = False
+    for i in range(n):
+        s2 = ag[1, i]
+        c4 = ag[5, i]
+        if ag[2, i] > 0.0:
+            if s2 > hi0:
+                hi0, ih0 = s2, i
+            if s2 < lo0:
+                lo0, il0 = s2, i
         else:
-            _track(trk, _TRK_EXACT + o + 30, math.atan2(Y, X) + math.acos(c4), t, 0.0, 0.0, 0.0)
+            exact = True
+        if -c4 > hi2:
+            hi2, ih2 = -c4, i
+        if -c4 < lo2:
+            lo2, il2 = -c4, i
+        if ag[4, i] > 0.0:
+            s3 = ag[6, i]
+            if s3 > hi1:
+                hi1, ih1 = s3, i
+            if s3 < lo1:
+                lo1, il1 = s3, i
+            if ag[8, i] > 0.0:
+                sphi = ag[7, i]
+                if sphi > hi3:
+                    hi3, ih3 = sphi, i
+                if sphi < lo3:
+                    lo3, il3 = sphi, i
+            else:
+                exact = True
+        else:
+            exact = True
+    _record(trk, o, hi0, ih0, ts, ag, True)
+    _record(trk, o + 5, lo0, il0, ts, ag, True)
+    _record(trk, o + 10, hi1, ih1, ts, ag, False)
+    _record(trk, o + 15, lo1, il1, ts, ag, False)
+    _record(trk, o + 20, hi2, ih2, ts, ag, False)
+    _record(trk, o + 25, lo2, il2, ts, ag, False)
+    _record(trk, o + 30, hi3, ih3, ts, ag, False)
+    _record(trk, o + 35, lo3, il3, ts, ag, False)
+    if not exact:
+        return
+    for i in range(n):
+        t = ts[i]
+        c2 = ag[2, i]
+        X = ag[4, i]
+        c4 = ag[5, i]
+        if not c2 > 0.0:
+            _track(trk, _TRK_EXACT + o, math.atan2(ag[1, i], c2), t, 0.0, 0.0, 0.0)
+        if X > 0.0:
+            if not ag[8, i] > 0.0:
+                th = math.atan2(ag[3, i], X) + math.acos(c4)
+                _track(trk, _TRK_EXACT + o + 30, th, t, 0.0, 0.0, 0.0)
+        else:
+            th3 = math.atan2(ag[3, i], X)
+            _track(trk, _TRK_EXACT + o + 10, th3, t, 0.0, 0.0, 0.0)
+            _track(trk, _TRK_EXACT + o + 30, th3 + math.acos(c4), t, 0.0, 0.0, 0.0)
+
+
+@nb.njit(cache=True, inline="always")
+def _record(trk, o, v, i, ts, ag, theta2):
+    """Write the extreme v of a surrogate found at sample i (none where i < 0) into trk[o]
+    as :func:`_track` records it: with its time and (s2, c2, 0) for theta2, else (Y, X, c4)."""
+    if i < 0:
+        return
+    trk[o] = v
+    trk[o + 1] = ts[i]
+    if theta2:
+        trk[o + 2] = ag[1, i]
+        trk[o + 3] = ag[2, i]
+        trk[o + 4] = 0.0
     else:
-        th3 = math.atan2(Y, X)
-        _track(trk, _TRK_EXACT + o + 10, th3, t, 0.0, 0.0, 0.0)
-        _track(trk, _TRK_EXACT + o + 30, th3 + math.acos(c4), t, 0.0, 0.0, 0.0)
+        trk[o + 2] = ag[3, i]
+        trk[o + 3] = ag[4, i]
+        trk[o + 4] = ag[5, i]
 
 
 @nb.njit(cache=True, inline="always")
@@ -921,8 +995,9 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
     sg, iat = _view(iwork, iat, (nbk,))
     ks, iat = _view(iwork, iat, (n,))
     kg, iat = _view(iwork, iat, (nbk,))
-    # the IK pass's inputs and outputs per leg and quantity, contiguous over the samples
-    li, at = _view(work, at, (2, 9, n))
+    # the IK pass's inputs (per quantity) and outputs (per leg and quantity), contiguous
+    # over the samples
+    ps, at = _view(work, at, (11, n))
     la, at = _view(work, at, (2, 9, n))
     if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
         for k in range(S.shape[0]):
@@ -938,6 +1013,9 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
     # the parts of the legs' d that do not change (the numpy path's order of additions)
     dl1 = 0.5 * W + legs[0, 4]
     dr1 = -0.5 * W + legs[1, 4]
+    lx = legs[0, 3]
+    rx = legs[1, 3]
+    rz = legs[1, 5]
     k_count = S.shape[0]
     for k in range(k_count):
         s = S[k]
@@ -1043,9 +1121,10 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
                 yaw_w = mz
                 yaw_t = t
             if reach:
-                # the legs' inputs of the IK pass: the COM relative to each ankle, its
-                # velocity and the leg's share of the force (the right leg swings)
-                if ph == 1:  # the swing sole (_swing): x, z and their rates
+                # what the IK pass computes the legs' inputs from: the COM's state, the
+                # left leg's share, and the right (swinging) leg's ankle relative to the
+                # COM and its rates, with the swing sole (_swing): x, z and their rates
+                if ph == 1:
                     swx = su * s
                     swz = cu * cu * C
                     swxd = cu * kx
@@ -1055,51 +1134,43 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
                     swz = 0.0
                     swxd = 0.0
                     swzd = 0.0
-                f0 = fsign * xdd
-                f1 = fsign * ydd
-                li[0, 0, i] = legs[0, 3] - x
-                li[0, 1, i] = dl1 - y
-                li[0, 2, i] = dl2
-                li[0, 3, i] = -xd
-                li[0, 4, i] = -yd
-                li[0, 5, i] = 0.0
-                li[0, 6, i] = w * f0
-                li[0, 7, i] = w * f1
-                li[0, 8, i] = w * f2
-                li[1, 0, i] = swx + legs[1, 3] - x
-                li[1, 1, i] = dr1 - y
-                li[1, 2, i] = swz + legs[1, 5] - z
-                li[1, 3, i] = swxd - xd
-                li[1, 4, i] = -yd
-                li[1, 5, i] = swzd
-                li[1, 6, i] = (1 - w) * f0
-                li[1, 7, i] = (1 - w) * f1
-                li[1, 8, i] = (1 - w) * f2
+                ps[0, i] = x
+                ps[1, i] = y
+                ps[2, i] = xd
+                ps[3, i] = yd
+                ps[4, i] = xdd
+                ps[5, i] = ydd
+                ps[6, i] = w
+                ps[7, i] = swx + rx - x
+                ps[8, i] = swz + rz - z
+                ps[9, i] = swxd - xd
+                ps[10, i] = swzd
         if reach:
-            # The IK pass, leg by leg (a loop of its own keeps its values in registers):
-            # branch-free over arrays contiguous in the samples, LLVM's loop vectoriser
-            # runs it on four samples at once (the same operations, the same results).
-            # Where a sample is out of reach the power is NaN and the motion fails: the
-            # numpy path stops there, and nothing computed after it is read.
-            for leg in range(2):
-                geo = _leg_geo(legs[leg, 6:11])
-                cf = _leg_coef(coef[leg])
-                lg = li[leg]
-                ag = la[leg]
-                for i in range(n):
-                    pw, s2, c2, Y, X, c4, s3, sphi, cphi = _leg_power(
-                        lg[0, i], lg[1, i], lg[2, i], lg[3, i], lg[4, i], lg[5, i],
-                        lg[6, i], lg[7, i], lg[8, i], geo, cf, floor,
-                    )  # fmt: skip
-                    ag[0, i] = pw
-                    ag[1, i] = s2
-                    ag[2, i] = c2
-                    ag[3, i] = Y
-                    ag[4, i] = X
-                    ag[5, i] = c4
-                    ag[6, i] = s3
-                    ag[7, i] = sphi
-                    ag[8, i] = cphi
+            # The IK pass, a loop per leg (of its own: its values stay in registers),
+            # branch-free over arrays contiguous in the samples: LLVM's loop vectoriser
+            # runs it on four samples at once (the same operations, the same results). It
+            # does so only where the loop reads at most nine arrays and no load in it (of
+            # params) might alias its stores. Where a sample is out of reach the power is
+            # NaN and the motion fails: the numpy path stops there, and nothing computed
+            # after it is read.
+            geo = _leg_geo(legs[0, 6:11])
+            cf = _leg_coef(coef[0])
+            ag = la[0]
+            for i in range(n):
+                w = ps[6, i]
+                _store_leg(ag, i, _leg_power(
+                    lx - ps[0, i], dl1 - ps[1, i], dl2, -ps[2, i], -ps[3, i], 0.0,
+                    w * (fsign * ps[4, i]), w * (fsign * ps[5, i]), w * f2, geo, cf, floor,
+                ))  # fmt: skip
+            geo = _leg_geo(legs[1, 6:11])
+            cf = _leg_coef(coef[1])
+            ag = la[1]
+            for i in range(n):
+                w = 1 - ps[6, i]
+                _store_leg(ag, i, _leg_power(
+                    ps[7, i], dr1 - ps[1, i], ps[8, i], ps[9, i], -ps[3, i], ps[10, i],
+                    w * (fsign * ps[4, i]), w * (fsign * ps[5, i]), w * f2, geo, cf, floor,
+                ))  # fmt: skip
             for i in range(n):
                 t = ts[i]
                 pw = la[0, 0, i] + la[1, 0, i]
@@ -1112,12 +1183,7 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
                 t_prev = t
             if ok_ik and judge_q:
                 for leg in range(2):
-                    ag = la[leg]
-                    for i in range(n):
-                        _track_leg(
-                            trk, leg, ts[i], ag[1, i], ag[2, i], ag[3, i], ag[4, i],
-                            ag[5, i], ag[6, i], ag[7, i], ag[8, i],
-                        )  # fmt: skip
+                    _track_leg(trk, leg, ts, la[leg], n)
         fr_w = math.sqrt(a2_w) / grav if a2_w >= 0.0 else -np.inf
         q_leg0, t_leg0 = _leg_excess(trk, 0, qlims[0], ts[0])
         q_leg1, t_leg1 = _leg_excess(trk, 1, qlims[1], ts[0])

@@ -76,6 +76,6 @@ def score_batch(score_all, V, S, zc, params, regen, n_samples, gc_only, out) -> 
     are computed.
     """
     n, nbk = sample_counts(n_samples)
-    work = np.zeros(9 * _N_SEG + _N_BOUND + 37 * n + 7 * nbk + _WORK_FIXED)
+    work = np.zeros(9 * _N_SEG + _N_BOUND + 30 * n + 7 * nbk + _WORK_FIXED)
     iwork = np.zeros(2 * (n + nbk), dtype=np.int64)
     score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork)
