@@ -18,7 +18,10 @@ the constraints of ``physical_constraints``), with the same formulas:
    previous sample's trunk offset carried by its rate and acceleration, converged
    to 1e-11 m;
 4. qd and qdd from the sole and COM constraints (H = J^-1[:, :3] and the second
-   derivative from the closed form, A v_t and A a_t), the chain rates, the links'
+   derivative from the closed form, A v_t and A a_t; the COM gain G reduced to the
+   closed form's three independent joint rates, its theta_1 = 0 and the last two joints'
+   dependence, so that A and the trunk's rates take half the products), the chain
+   rates (link 0, whose joint is still, with the trunk's motion), the links'
    inertial wrenches, the total ground wrench, its split by the share, the multibody
    ZMP and each joint's torque tau_j = w_j . (moments of the links below j and of the ground wrench
    about p_j), all on fixed scratch arrays (no allocation per sample);
@@ -546,14 +549,20 @@ def _solve3(A, b0, b1, b2):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _gain(leg, p, w, c, lmass, inv_mass, G):
-    """The COM gain G (3, 6) of one leg: column j = w_j x (sum_{b >= j} m_b (c_b - p_j)) / m
-    (inv_mass = 1 / m)."""
+def _gain(leg, p, w, c, lmass, inv_mass, signs, G):
+    """The COM gain G (3, 3) of one leg, reduced to the closed form's independent joint
+    rates: column j of the full gain (3, 6) is g_j = w_j x (sum_{b >= j} m_b (c_b - p_j)) / m
+    (inv_mass = 1 / m), the COM's rate per unit rate of joint j. The closed form's rates
+    (and H's rows, :func:`_ik`) have qd_0 = 0, qd_5 = -s_1 s_5 qd_1 and
+    qd_4 = -s_4 (s_2 qd_2 + s_3 qd_3) (s: the signs), so that sum_j g_j qd_j =
+    G (qd_1, qd_2, qd_3) with G = (g_1 - s_1 s_5 g_5, g_2 - s_2 s_4 g_4, g_3 - s_3 s_4 g_4):
+    half the products of the full gain in A = I - sum G H and in the trunk's rates."""
     bx = 0.0
     by = 0.0
     bz = 0.0
     mb = 0.0
-    for j in range(5, -1, -1):
+    g40 = g41 = g42 = g50 = g51 = g52 = 0.0
+    for j in range(5, 0, -1):
         m = lmass[leg, j]
         bx += m * c[j, 0]
         by += m * c[j, 1]
@@ -563,9 +572,19 @@ def _gain(leg, p, w, c, lmass, inv_mass, G):
         ly = by - mb * p[j, 1]
         lz = bz - mb * p[j, 2]
         g0, g1, g2 = _cross(w[j, 0], w[j, 1], w[j, 2], lx, ly, lz)
-        G[0, j] = g0 * inv_mass
-        G[1, j] = g1 * inv_mass
-        G[2, j] = g2 * inv_mass
+        g0 *= inv_mass
+        g1 *= inv_mass
+        g2 *= inv_mass
+        if j == 5:
+            g50, g51, g52 = g0, g1, g2
+        elif j == 4:
+            g40, g41, g42 = g0, g1, g2
+        else:  # column j - 1: g_j less the share of the dependent joint 5 (j = 1) or 4
+            k = signs[j] * (signs[5] if j == 1 else signs[4])
+            d0, d1, d2 = (g50, g51, g52) if j == 1 else (g40, g41, g42)
+            G[0, j - 1] = g0 - k * d0
+            G[1, j - 1] = g1 - k * d1
+            G[2, j - 1] = g2 - k * d2
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -574,12 +593,17 @@ def _rates_bias(p, w, c, qd, omega, alpha, accc):
     trunk): the links' angular velocities omega (6, 3), and the angular and COM
     accelerations that the joint speeds alone cause, alpha and accc (6, 3). The rates are
     affine in (qdd, a_t): :func:`_rates_add` adds the rest once they are known, so that the
-    velocity terms (most of the cross products) are computed once per sample."""
+    velocity terms (most of the cross products) are computed once per sample. Joint 0 is
+    still (the closed form's theta_1 = 0: qd_0 = qdd_0 = 0), so link 0 moves with the trunk:
+    its accc is the trunk's acceleration, and its omega and alpha (zero) are left unwritten
+    (the wrenches do not read them)."""
+    for a in range(3):
+        accc[0, a] = 0.0
     om0 = om1 = om2 = 0.0
     al0 = al1 = al2 = 0.0
     ap0 = ap1 = ap2 = 0.0
-    for i in range(6):
-        if i:
+    for i in range(1, 6):
+        if i > 1:  # (joint 1's origin moves with the trunk)
             d0 = p[i, 0] - p[i - 1, 0]
             d1 = p[i, 1] - p[i - 1, 1]
             d2 = p[i, 2] - p[i - 1, 2]
@@ -620,13 +644,17 @@ def _rates_bias(p, w, c, qd, omega, alpha, accc):
 def _rates_add(p, w, c, qdd, at0, at1, at2, alpha, accc):
     """Adds to the velocity part of :func:`_rates_bias` (alpha, accc in place) the part
     linear in the joint accelerations qdd and the trunk's acceleration a_t: the full chain
-    rates (dynamics._chain_rates)."""
+    rates (dynamics._chain_rates; link 0 gets the trunk's acceleration, joint 0 being
+    still)."""
+    accc[0, 0] += at0
+    accc[0, 1] += at1
+    accc[0, 2] += at2
     al0 = al1 = al2 = 0.0
     ap0 = at0
     ap1 = at1
     ap2 = at2
-    for i in range(6):
-        if i:
+    for i in range(1, 6):
+        if i > 1:
             x0, x1, x2 = _cross(
                 al0, al1, al2, p[i, 0] - p[i - 1, 0], p[i, 1] - p[i - 1, 1], p[i, 2] - p[i - 1, 2]
             )
@@ -671,7 +699,7 @@ def _place(
 ):
     """Newton on the trunk origin pt (3,) (warm value in, placed value out) so that the
     whole-body COM is c_plan; on return sc, H, the chain poses (R, P, Wx, Cx, SF), G and
-    A = I - sum G H are those of the placed pose. False when a leg cannot reach or Newton
+    A = I - sum G H[1:4] are those of the placed pose. False when a leg cannot reach or Newton
     does not converge."""
     mass = scal[S_BODY_MASS]
     inv_mass = 1.0 / mass
@@ -703,17 +731,15 @@ def _place(
                 A[a, b] = 1.0 if a == b else 0.0
         for leg in range(2):
             if legf[leg, L_MASS] > 0.0:
-                _gain(leg, P[leg], Wx[leg], Cx[leg], lmass, inv_mass, G[leg])
+                signs = legf[leg, L_SIGNS : L_SIGNS + 6]
+                _gain(leg, P[leg], Wx[leg], Cx[leg], lmass, inv_mass, signs, G[leg])
                 for a in range(3):
                     for b in range(3):
-                        v = A[a, b]
-                        for j in range(6):
-                            v -= G[leg, a, j] * H[leg, j, b]
-                        A[a, b] = v
-            else:
-                for a in range(3):
-                    for j in range(6):
-                        G[leg, a, j] = 0.0
+                        A[a, b] -= (
+                            G[leg, a, 0] * H[leg, 1, b]
+                            + G[leg, a, 1] * H[leg, 2, b]
+                            + G[leg, a, 2] * H[leg, 3, b]
+                        )
         if worst <= _COM_TOL:
             for leg in range(2):  # massless legs: their pose, for the torques
                 if not legf[leg, L_MASS] > 0.0:
@@ -768,8 +794,14 @@ def _dynamics(
     b1 = st[3]
     b2 = 0.0
     for leg in range(2):
-        for j in range(6):
-            hv = H[leg, j, 0] * vs[leg, 0] + H[leg, j, 1] * vs[leg, 1] + H[leg, j, 2] * vs[leg, 2]
+        if not legf[leg, L_MASS] > 0.0:  # (G is not computed for a massless leg)
+            continue
+        for j in range(3):
+            hv = (
+                H[leg, j + 1, 0] * vs[leg, 0]
+                + H[leg, j + 1, 1] * vs[leg, 1]
+                + H[leg, j + 1, 2] * vs[leg, 2]
+            )
             b0 -= G[leg, 0, j] * hv
             b1 -= G[leg, 1, j] * hv
             b2 -= G[leg, 2, j] * hv
@@ -801,13 +833,17 @@ def _dynamics(
         )
         if legf[leg, L_MASS] > 0.0:
             # The legs' COM acceleration at qdd1, a still trunk: its velocity part plus
-            # G qdd1 (G's column j is the COM's rate per unit joint-j rate).
+            # G qdd1 (:func:`_gain`: the COM's rate per unit rate of joints 1-3).
             _rates_bias(P[leg], Wx[leg], Cx[leg], qd[leg], omega[leg], alpha[leg], accc[leg])
             for bb in range(6):
                 m = lmass[leg, bb] * inv_mass
-                b0 -= m * accc[leg, bb, 0] + G[leg, 0, bb] * qdd[leg, bb]
-                b1 -= m * accc[leg, bb, 1] + G[leg, 1, bb] * qdd[leg, bb]
-                b2 -= m * accc[leg, bb, 2] + G[leg, 2, bb] * qdd[leg, bb]
+                b0 -= m * accc[leg, bb, 0]
+                b1 -= m * accc[leg, bb, 1]
+                b2 -= m * accc[leg, bb, 2]
+            for j in range(3):
+                b0 -= G[leg, 0, j] * qdd[leg, j + 1]
+                b1 -= G[leg, 1, j] * qdd[leg, j + 1]
+                b2 -= G[leg, 2, j] * qdd[leg, j + 1]
     at0, at1, at2 = _solve3(A, b0, b1, b2)
     trunk[0] = vt0
     trunk[1] = vt1
@@ -842,6 +878,23 @@ def _dynamics(
             f0 = m * accc[leg, bb, 0]
             f1 = m * accc[leg, bb, 1]
             f2 = m * (accc[leg, bb, 2] + grav)
+            y0, y1, y2 = _cross(
+                Cx[leg, bb, 0] + pt[0], Cx[leg, bb, 1] + pt[1], Cx[leg, bb, 2] + pt[2], f0, f1, f2
+            )
+            fb[leg, bb, 0] = f0
+            fb[leg, bb, 1] = f1
+            fb[leg, bb, 2] = f2
+            F0 += f0
+            F1 += f1
+            F2 += f2
+            if bb == 0:  # link 0 does not rotate (joint 0 is still)
+                mom[leg, 0, 0] = y0
+                mom[leg, 0, 1] = y1
+                mom[leg, 0, 2] = y2
+                M0 += y0
+                M1 += y1
+                M2 += y2
+                continue
             Rb = R[leg, bb]
             # omega and alpha in the link frame, n = I al + om x I om, back to world
             w0 = omega[leg, bb, 0]
@@ -864,18 +917,9 @@ def _dynamics(
             n0 = In[0, 0] * l0 + In[0, 1] * l1 + In[0, 2] * l2 + x0
             n1 = In[1, 0] * l0 + In[1, 1] * l1 + In[1, 2] * l2 + x1
             n2 = In[2, 0] * l0 + In[2, 1] * l1 + In[2, 2] * l2 + x2
-            y0, y1, y2 = _cross(
-                Cx[leg, bb, 0] + pt[0], Cx[leg, bb, 1] + pt[1], Cx[leg, bb, 2] + pt[2], f0, f1, f2
-            )
-            fb[leg, bb, 0] = f0
-            fb[leg, bb, 1] = f1
-            fb[leg, bb, 2] = f2
             mom[leg, bb, 0] = y0 + Rb[0, 0] * n0 + Rb[0, 1] * n1 + Rb[0, 2] * n2
             mom[leg, bb, 1] = y1 + Rb[1, 0] * n0 + Rb[1, 1] * n1 + Rb[1, 2] * n2
             mom[leg, bb, 2] = y2 + Rb[2, 0] * n0 + Rb[2, 1] * n1 + Rb[2, 2] * n2
-            F0 += f0
-            F1 += f1
-            F2 += f2
             M0 += mom[leg, bb, 0]
             M1 += mom[leg, bb, 1]
             M2 += mom[leg, bb, 2]
@@ -970,7 +1014,15 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     integral into isq; returns the bus power and the sum of the positive joint powers.
     jr (N_JR, J): the reciprocals of :func:`_reciprocals` (a multiply per joint and sample
     instead of a division)."""
-    # Drives, bus power and the limits' utilisations.
+    # Drives, bus power and the limits' utilisations (the flags read once: the stores to
+    # isq and i_prev would otherwise reload them at every joint).
+    n_rms = need[RMS_CURRENT]
+    n_pos = need[JOINT_POSITION]
+    n_vel = need[JOINT_VELOCITY]
+    n_eff = need[JOINT_EFFORT]
+    n_om = need[MOTOR_SPEED]
+    n_volt = need[VOLTAGE]
+    n_amp = need[CURRENT]
     u_pos = u_vel = u_eff = u_om = u_u = u_i = -np.inf
     p_bus = 0.0
     p_clip = 0.0
@@ -996,25 +1048,25 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
             p_bus += pw
             if pw > 0.0:
                 p_clip += pw
-            if need[RMS_CURRENT]:
+            if n_rms:
                 if i > 0:
                     isq[col] += dt * (cur * cur + i_prev[col] * i_prev[col])
                 i_prev[col] = cur
-            if need[JOINT_POSITION]:
+            if n_pos:
                 lo_ = jp[J_LOWER, col]
                 hi_ = jp[J_UPPER, col]
                 if math.isfinite(lo_) or math.isfinite(hi_):
                     qa = qang[leg, j]
                     u_pos = max(u_pos, max(qa - hi_, lo_ - qa))
-            if need[JOINT_VELOCITY]:
+            if n_vel:
                 u_vel = max(u_vel, abs(v) * jr[R_VEL, col])
-            if need[JOINT_EFFORT]:
+            if n_eff:
                 u_eff = max(u_eff, abs(tq) * jr[R_EFFORT, col])
-            if need[MOTOR_SPEED]:
+            if n_om:
                 u_om = max(u_om, abs(om_m) * jr[R_OMEGA, col])
-            if need[VOLTAGE]:
+            if n_volt:
                 u_u = max(u_u, abs(volt) * jr[R_U, col])
-            if need[CURRENT]:
+            if n_amp:
                 u_i = max(u_i, abs(cur) * jr[R_IPEAK, col])
     util[0] = u_pos
     util[1] = u_vel
@@ -1103,7 +1155,7 @@ def _score_all(
     Cx, at = paper._view(work, at, (2, 6, 3))
     SF, at = paper._view(work, at, (2, 3))
     H, at = paper._view(work, at, (2, 6, 3))
-    G, at = paper._view(work, at, (2, 3, 6))
+    G, at = paper._view(work, at, (2, 3, 3))
     A, at = paper._view(work, at, (3, 3))
     vs, at = paper._view(work, at, (2, 3))
     acs, at = paper._view(work, at, (2, 3))

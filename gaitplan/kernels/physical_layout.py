@@ -52,7 +52,7 @@ N_OUT = 2 * N_KIND + 3
 N_JR = 8
 #: The scratch of fixed size (floats): the kernel's arrays but tab, bnd, ts, sts, tg, fgg,
 #: i_prev, isq and jr, whose sizes depend on the sample counts and the number of joints.
-_WORK_FIXED = 656
+_WORK_FIXED = 638
 #: The arguments of the kernel's loop (``_score_all``), in order.
 ARGUMENTS = (
     *CANDIDATES,
