@@ -662,9 +662,9 @@ def _physical_outputs(inputs: PhysicalInputs, S, z, out: np.ndarray) -> Scores:
     ok = worst <= inputs.thresholds_column
     ok |= inputs.on_motion_column > motion  # judged on a motion that is not there
     margin = (inputs.limits_column - worst) / inputs.scales_column
-    failed = status == kr.UNREACHABLE  # the legs reach (GC holds) but the placement fails
-    if failed.any():  # no motion although GC holds: GC fails
-        g = inputs.gc_index
+    if np.maximum.reduce(status) >= kr.UNREACHABLE:  # (cheaper than == and any())
+        failed = status == kr.UNREACHABLE  # the legs reach (GC holds), the placement fails
+        g = inputs.gc_index  # no motion although GC holds: GC fails
         ok[g] &= ~failed
         margin[g] = np.where(failed, np.minimum(margin[g], 0.0), margin[g])
     index = inputs.index
