@@ -381,24 +381,11 @@ class PhysicalInputs:
         return np.concatenate([kr.WORST + self.kinds, kr.TIME + self.kinds])
 
     @functools.cached_property
-    def thresholds_column(self) -> np.ndarray:
-        """(C, 1) :attr:`thresholds`, against a (C, K) block."""
-        return self.thresholds[:, None]
-
-    @functools.cached_property
-    def limits_column(self) -> np.ndarray:
-        """(C, 1) :attr:`limits`."""
-        return self.limits[:, None]
-
-    @functools.cached_property
-    def scales_column(self) -> np.ndarray:
-        """(C, 1) :attr:`scales`."""
-        return self.scales[:, None]
-
-    @functools.cached_property
-    def on_motion_column(self) -> np.ndarray:
-        """(C, 1) :attr:`on_motion`."""
-        return self.on_motion[:, None]
+    def columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(C, 1) views of :attr:`thresholds`, :attr:`limits`, :attr:`scales` and
+        :attr:`on_motion`, against a (C, K) block."""
+        rows = (self.thresholds, self.limits, self.scales, self.on_motion)
+        return tuple(a[:, None] for a in rows)
 
     @functools.cached_property
     def gc_index(self) -> int:
@@ -659,9 +646,10 @@ def _physical_outputs(inputs: PhysicalInputs, S, z, out: np.ndarray) -> Scores:
     worst_when = out[:, inputs.worst_when_columns].T.copy()
     nc = inputs.kinds.shape[0]
     worst, when = worst_when[:nc], worst_when[nc:]
-    ok = worst <= inputs.thresholds_column
-    ok |= inputs.on_motion_column > motion  # judged on a motion that is not there
-    margin = (inputs.limits_column - worst) / inputs.scales_column
+    thresholds, limits, scales, on_motion = inputs.columns
+    ok = worst <= thresholds
+    ok |= on_motion > motion  # judged on a motion that is not there
+    margin = (limits - worst) / scales
     if np.maximum.reduce(status) >= kr.UNREACHABLE:  # (cheaper than == and any())
         failed = status == kr.UNREACHABLE  # the legs reach (GC holds), the placement fails
         g = inputs.gc_index  # no motion although GC holds: GC fails
