@@ -99,11 +99,7 @@ def _fsync_files(paths: list[Path]) -> None:
     commits them together: a main job's 29 files 0.02 s, against 0.1 s one by one)."""
     from concurrent.futures import ThreadPoolExecutor
 
-    if len(paths) < 2:
-        for path in paths:
-            _fsync_file(path)
-        return
-    with ThreadPoolExecutor(min(8, len(paths))) as pool:
+    with ThreadPoolExecutor(max(1, min(8, len(paths)))) as pool:
         for _ in pool.map(_fsync_file, paths):  # raises the first OSError
             pass
 

@@ -38,10 +38,10 @@ import numpy as np
 import gaitplan.kernels as kernels
 from gaitplan.kernels import paper_layout, physical_layout
 from gaitplan.robot.kinematics import closed_form_leg
+from gaitplan.scoring.results import NamedRows, Scores
 
 if TYPE_CHECKING:
     from gaitplan.scoring.problem import Problem
-    from gaitplan.scoring.results import Scores
 
 #: Patterns the kernel implements.
 FUSED_METHODS = ("proposed", "fixed")
@@ -259,8 +259,6 @@ def fused_scores(problem: Problem, speed, S, z) -> Scores | None:
     out = _run(inputs, speed, S, z, False)
     if out is None:
         return None
-    from gaitplan.scoring.results import NamedRows, Scores
-
     kr = paper_layout
     index = inputs.index
     cols = out.T  # (N_OUT, K): a constraint's values are a row
@@ -634,8 +632,6 @@ def _physical_scores(problem: Problem, inputs: PhysicalInputs, speed, S, z) -> S
 def _physical_outputs(inputs: PhysicalInputs, S, z, out: np.ndarray) -> Scores:
     """The scores in the physical kernel's output ``out`` (a few numpy calls on small
     arrays: for a lone candidate their count, not their size, is the cost)."""
-    from gaitplan.scoring.results import NamedRows, Scores
-
     kr = physical_layout
     status = out[:, kr.STATUS]
     motion = status == kr.OK
