@@ -150,3 +150,41 @@ def test_every_cut_of_a_map_has_a_colour_of_its_own():
     grid = SimpleNamespace(ok=dict.fromkeys(names), constraints=())
     colours = [colour for _, colour in cut_styles(grid)]
     assert len(set(colours)) == len(names)
+
+
+_DRAW = """
+import sys
+import numpy as np
+from gaitplan.search.optimizer import Optimum
+from gaitplan.viz import plots
+if sys.argv[1] == "lean":
+    plots.import_for_drawing()
+import matplotlib.artist
+from matplotlib.lines import Line2D
+optima = [Optimum(speed=v, feasible=True, step_length=0.05 + 0.1 * v, com_height=0.84,
+                  msr=0.3 / v, binding=("geometry",), grid=None) for v in (0.1, 0.4, 0.7, 1.0)]
+plots.plot_sweep(optima, sys.argv[2])
+print(hasattr(matplotlib.artist, "kwdoc"), "markersize" in (Line2D.set.__doc__ or ""))
+"""
+
+
+def test_the_plot_process_draws_the_same_figure_without_the_artists_help_texts(tmp_path):
+    """The main job's plot process imports matplotlib without building its artists' ``set``
+    help texts (0.3 s of its import): its Fig. 6 is the same to the pixel as one drawn by a
+    process that imports matplotlib plainly, and the help texts are indeed not built."""
+    import subprocess
+    import sys
+
+    from matplotlib.image import imread
+
+    seen = {}
+    for how in ("plain", "lean"):
+        out = subprocess.run(
+            [sys.executable, "-c", _DRAW, how, str(tmp_path / f"{how}.png")],
+            capture_output=True, text=True, check=True, timeout=120,
+        ).stdout.split()  # fmt: skip
+        seen[how] = (out[0] == "True", out[1] == "True")
+    if not seen["plain"][0]:
+        pytest.skip("this matplotlib has no artist.kwdoc: the lean import changes nothing")
+    assert seen["plain"][1] and not seen["lean"][1]  # Line2D.set's property list
+    assert np.array_equal(imread(tmp_path / "lean.png"), imread(tmp_path / "plain.png"))

@@ -300,10 +300,9 @@ def _box_centre(bounds: Bounds) -> tuple[float, float]:
 
 
 def _import_matplotlib() -> None:
-    import matplotlib
+    from gaitplan.viz.plots import import_for_drawing
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot
+    import_for_drawing()
 
 
 def _plot(kind: str, path: Path, *args) -> None:

@@ -54,10 +54,32 @@ def _pyplot():
     return plt
 
 
+def import_for_drawing() -> None:
+    """Import matplotlib (Agg) in a process that only draws figures, without the help texts
+    of its artists' ``set`` methods.
+
+    matplotlib builds each Artist subclass's ``set`` docstring at import, from every
+    setter's docstring (``matplotlib.artist.kwdoc``): about 0.3 s of the 1 s its pyplot
+    takes to import here, for text that only ``help()`` shows. A process of gaitplan's
+    own that draws and ends (the main job's plot process) skips it; the figures are the
+    same to the pixel (tests/test_figures.py). Nothing is changed where matplotlib is
+    already imported, nor in a user's process (the plotting functions import it plainly).
+    """
+    import sys
+
+    if "matplotlib" not in sys.modules:
+        import matplotlib.artist
+
+        matplotlib.artist.kwdoc = lambda artist: ""
+    _pyplot()
+
+
 def _save(fig, path: str | os.PathLike[str]) -> Path:
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=120)
+    # zlib level 1: 13 % larger files than the default 6, and the save about 20 % faster
+    # (the encoding was a sixth of drawing Fig. 6).
+    fig.savefig(tmp, dpi=120, pil_kwargs={"compress_level": 1})
     os.replace(tmp, path)
     return path
 
