@@ -102,11 +102,9 @@ def top_speed(optima: Sequence[Optimum]) -> dict:
 
     Keys: ``top_speed`` [m/s] (None when no speed is feasible), ``binding_at_top``
     (the constraints binding at its optimum), ``next_speed`` (the first swept speed
-    above it, infeasible; None when it is the fastest swept) and ``stopped_by``: the
-    constraints that, each on its own, rule out every grid point of the next speed
-    that the legs reach and all the other constraints allow (so that dropping it
-    alone would leave a gait), or, when no single one does, every constraint
-    violated on the grid there where the legs reach.
+    above it, infeasible; None when it is the fastest swept) and ``stopped_by``: what
+    rules out every grid point of the next speed that the legs reach
+    (:meth:`~gaitplan.search.optimizer.FeasibilityMap.stopped_by`).
     """
     feasible = [o for o in optima if o.feasible]
     if not feasible:
@@ -114,19 +112,7 @@ def top_speed(optima: Sequence[Optimum]) -> dict:
     top = max(feasible, key=lambda o: o.speed)
     above = [o for o in optima if o.speed > top.speed]
     nxt = min(above, key=lambda o: o.speed) if above else None
-    stopped: list[str] = []
-    if nxt is not None and nxt.grid is not None:
-        ok = nxt.grid.ok
-        pruning = {c.name for c in nxt.grid.constraints if c.prunes}
-        # only where the legs reach: elsewhere there is no motion to judge
-        reach = np.logical_and.reduce([ok[n] for n in pruning]) if pruning else True
-        judged = [n for n in ok if n not in pruning]
-        for name in judged:
-            others = np.logical_and.reduce([reach, *(ok[n] for n in judged if n != name)])
-            if others.any() and not (others & ok[name]).any():
-                stopped.append(name)
-        if not stopped:
-            stopped = [n for n in judged if not (ok[n] | ~reach).all()]
+    stopped = list(nxt.grid.stopped_by()) if nxt is not None and nxt.grid is not None else []
     return {
         "top_speed": top.speed,
         "binding_at_top": list(top.binding),

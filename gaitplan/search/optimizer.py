@@ -73,6 +73,29 @@ class FeasibilityMap:
         first = np.argmax(stack, axis=0)
         return np.where(stack.any(axis=0), first, -1)
 
+    def stopped_by(self) -> tuple[str, ...]:
+        """The constraints that rule out every point of the map that the legs reach.
+
+        Those that, each on its own, rule out every point the legs reach and the other
+        constraints allow (dropping it alone would leave a gait), else every constraint
+        violated somewhere the legs reach; empty when a point is feasible. The legs reach
+        where the pruning constraints hold (geometry, for a map rebuilt from its data).
+        """
+        if self.feasible.any():
+            return ()
+        ok = self.ok
+        pruning = {c.name for c in self.constraints if c.prunes} or {"geometry"} & set(ok)
+        reach = np.logical_and.reduce([ok[n] for n in pruning]) if pruning else True
+        judged = [n for n in ok if n not in pruning]
+        out = []
+        for name in judged:
+            others = np.logical_and.reduce([reach, *(ok[n] for n in judged if n != name)])
+            if np.any(others) and not np.any(others & ok[name]):
+                out.append(name)
+        if not out:
+            out = [n for n in judged if not np.all(ok[n] | ~reach)]
+        return tuple(out)
+
 
 @dataclass(frozen=True)
 class Optimum:

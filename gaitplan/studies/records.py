@@ -22,26 +22,9 @@ TERMS = ("heat", "mechanical", "viscous", "gear", "rotor", "coulomb")
 
 
 def stopped_by(grid: FeasibilityMap | None) -> tuple[str, ...]:
-    """The constraints that rule out every reachable point of an optimiser's coarse grid.
-
-    Those that, each on its own, rule out every grid point the legs reach and the
-    other constraints allow (dropping it alone would leave a gait), else every
-    constraint violated somewhere the legs reach; empty when a point is feasible.
-    """
-    if grid is None or grid.feasible.any():
-        return ()
-    ok = grid.ok
-    pruning = {c.name for c in grid.constraints if c.prunes} or {"geometry"} & set(ok)
-    reach = np.logical_and.reduce([ok[n] for n in pruning]) if pruning else True
-    judged = [n for n in ok if n not in pruning]
-    out = []
-    for name in judged:
-        others = np.logical_and.reduce([reach, *(ok[n] for n in judged if n != name)])
-        if np.any(others) and not np.any(others & ok[name]):
-            out.append(name)
-    if not out:
-        out = [n for n in judged if not np.all(ok[n] | ~reach)]
-    return tuple(out)
+    """What rules out every reachable point of an optimiser's coarse grid
+    (:meth:`~gaitplan.search.optimizer.FeasibilityMap.stopped_by`; empty without a grid)."""
+    return () if grid is None else grid.stopped_by()
 
 
 @dataclass(frozen=True)
