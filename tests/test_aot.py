@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 import warnings
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -149,6 +150,36 @@ def test_a_failed_build_falls_back_to_the_jit_says_why_once_and_is_not_retried(
         scores = problems["paper/physical"].score(0.4, [0.2, 0.3], [0.8, 0.8])
     assert [w for w in caught if issubclass(w.category, aot.AheadOfTimeWarning)] == []
     assert np.isfinite(scores.msr).all()
+
+
+def test_a_failed_build_is_tried_again_once_the_c_compiler_changes(fresh_cache, monkeypatch):
+    """The failure is kept with the compiler it happened with: the same compiler, no new
+    attempt; a compiler installed (or updated) since, one new attempt, whose success
+    leaves the module and the JIT is no longer used."""
+    attempts = []
+
+    def failing(model, path):
+        attempts.append(model)
+        return "CompileError: no C compiler"
+
+    monkeypatch.setattr(aot, "build", failing)
+    monkeypatch.setattr(aot, "compiler_stamp", lambda: "cc missing")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", aot.AheadOfTimeWarning)
+        assert aot.entry("paper") is None
+        aot.entry.cache_clear()
+        assert aot.entry("paper") is None
+    assert attempts == ["paper"]
+    failed = aot.module_path("paper").parent / "failed.txt"
+    recorded = failed.read_text().splitlines()
+    assert recorded == ["CompileError: no C compiler", "compiler: cc missing"]
+
+    monkeypatch.setattr(aot, "compiler_stamp", lambda: "/usr/bin/cc 1765000000000000000")
+    monkeypatch.setattr(aot, "build", lambda model, path: attempts.append(model) or None)
+    monkeypatch.setattr(aot, "_load", lambda model, path: SimpleNamespace(score_all=print))
+    aot.entry.cache_clear()
+    assert aot.entry("paper") is not None
+    assert attempts == ["paper", "paper"]
 
 
 def _score_through_the_jit(problem: Problem, then=lambda: None):

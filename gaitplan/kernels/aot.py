@@ -23,7 +23,9 @@ that module in milliseconds, never importing numba.
   CPU of the platform.
 * Where the build fails (no C compiler, numba without ``pycc``), the reason is
   written in that folder, said once in a :class:`AheadOfTimeWarning`, and the
-  scorer uses numba's JIT, as it does with ``GAITPLAN_AOT=0``.
+  scorer uses numba's JIT, as it does with ``GAITPLAN_AOT=0``. Later processes do not
+  try again until the C compiler changes (one installed, or updated: its path and
+  modification time are written with the reason).
 """
 
 from __future__ import annotations
@@ -160,7 +162,7 @@ def entry(model: str):
         # ImportError: numba or llvmlite not installed, PackageNotFoundError among them)
     failed = path.parent / "failed.txt"
     if not path.exists():
-        if failed.exists():
+        if _failed_with_this_compiler(failed):
             return None
         reason = build(model, path)
         if reason is not None:
@@ -306,11 +308,38 @@ def _build(model: str, path: Path) -> str | None:
     return None
 
 
+def compiler_stamp() -> str:
+    """The C compiler a build calls (``CC``, else Python's own ``CC``), with its file's
+    modification time, or "missing" where it is not on the PATH: a build that failed is
+    tried again once this changes (a compiler installed or updated since)."""
+    cc = (os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc").split()[0]
+    found = shutil.which(cc)
+    if found is None:
+        return f"{cc} missing"
+    try:
+        return f"{found} {os.stat(found).st_mtime_ns}"
+    except OSError:
+        return f"{found} unreadable"
+
+
+_COMPILER = "compiler: "
+
+
+def _failed_with_this_compiler(failed: Path) -> bool:
+    """True where ``failed`` records a build that failed with the compiler there is now."""
+    try:
+        lines = failed.read_text().splitlines()
+    except OSError:
+        return False
+    return f"{_COMPILER}{compiler_stamp()}" in lines
+
+
 def _record_failure(failed: Path, reason: str) -> None:
+    """Keep why the build failed, and with which compiler (:func:`compiler_stamp`)."""
     try:
         failed.parent.mkdir(parents=True, exist_ok=True)
         tmp = failed.with_name(f".failed-{os.getpid()}")
-        tmp.write_text(reason + "\n")
+        tmp.write_text(f"{reason}\n{_COMPILER}{compiler_stamp()}\n")
         os.replace(tmp, failed)
     except OSError:
         pass
