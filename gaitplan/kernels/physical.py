@@ -168,7 +168,9 @@ _N_BOUND = paper._N_BOUND
 # shape and strides (a few hundred instructions per call, more than the arithmetic of the
 # smaller ones; measured: inlining them cuts the instructions per candidate by 25 % on
 # Talos, 20 % on the paper's robot; the ahead-of-time build takes about 35 s longer,
-# 107 s against 72 s measured).
+# 107 s against 72 s measured). Inlining _better too and writing a canonical leg's link
+# frames R once per sample (after the placement, which does not read them) instead of at
+# every Newton evaluation: 1.049M to 1.002M instructions per Talos candidate (callgrind).
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
     return paper._setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd)
@@ -207,9 +209,10 @@ def _zmp_distance(p, q, ph, S, W, hx, hy):
     return paper._hull_sdf(-p if ph == 2 else p, q, S, W, hx, hy)
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _better(worst, when, v, t):
-    """(worst, time) after a sample of value v at t: np.argmax's first maximum, NaN first."""
+    """(worst, time) after a sample of value v at t: np.argmax's first maximum, NaN first.
+    Inlined, as the per-sample helpers below: it runs for every judged kind at every sample."""
     if math.isnan(worst):
         return worst, when
     if math.isnan(v) or v > worst:
@@ -366,12 +369,13 @@ def _put_rxry(R, i, s2, c2, sb, cb):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
+def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com, with_rot):
     """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
     axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
     = 0 = theta_2 + theta_6 the links' frames are I, Rx(t2), Rx(t2) Ry(t3),
     Rx(t2) Ry(t3 + t4), Rx(t2), I. The products with them are written out (:func:`_rxry`,
-    the sines and cosines held in locals) instead of dense 3x3 ones read back from R."""
+    the sines and cosines held in locals) instead of dense 3x3 ones read back from R, which
+    is written only ``with_rot`` (:func:`_rot_canonical` writes it after the placement)."""
     s2 = sc[0, 1]
     c2 = sc[1, 1]
     s3 = sc[0, 2]
@@ -389,7 +393,8 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
         cx = c2 if 1 <= i <= 4 else 1.0
         sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
         cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
-        _put_rxry(R, i, sx, cx, sb, cb)
+        if with_rot:
+            _put_rxry(R, i, sx, cx, sb, cb)
         if i == 0:
             p0 = pos[leg, 0, 0]
             p1 = pos[leg, 0, 1]
@@ -427,6 +432,25 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com):
     s_fk[0] = p0 + sole[0]
     s_fk[1] = p1 + sole[1]
     s_fk[2] = p2 + sole[2]
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _rot_canonical(sc, R):
+    """The links' frames R of :func:`_fk_canonical` (the same products)."""
+    s2 = sc[0, 1]
+    c2 = sc[1, 1]
+    s3 = sc[0, 2]
+    c3 = sc[1, 2]
+    s4 = sc[0, 3]
+    c4 = sc[1, 3]
+    s34 = s3 * c4 + c3 * s4
+    c34 = c3 * c4 - s3 * s4
+    for i in range(6):
+        sx = s2 if 1 <= i <= 4 else 0.0
+        cx = c2 if 1 <= i <= 4 else 1.0
+        sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
+        cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
+        _put_rxry(R, i, sx, cx, sb, cb)
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -503,15 +527,28 @@ def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
+def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF, with_rot):
     """The chain pose of leg ``leg`` from its IK (sc[leg]) into R .. SF[leg] (the links'
-    COMs Cx only for a leg with mass: nothing reads them for a massless one)."""
+    COMs Cx only for a leg with mass: nothing reads them for a massless one; R of a
+    canonical leg only ``with_rot``)."""
     massive = legf[leg, L_MASS] > 0.0
     sole = legf[leg, L_SOLE : L_SOLE + 3]
     signs = legf[leg, L_SIGNS : L_SIGNS + 6]
     if legf[leg, L_CANONICAL] > 0.0:
         _fk_canonical(
-            leg, pos, lcom, sole, sc[leg], signs, R[leg], P[leg], Wx[leg], Cx[leg], SF[leg], massive
+            leg,
+            pos,
+            lcom,
+            sole,
+            sc[leg],
+            signs,
+            R[leg],
+            P[leg],
+            Wx[leg],
+            Cx[leg],
+            SF[leg],
+            massive,
+            with_rot,
         )
     else:
         _fk(
@@ -716,7 +753,8 @@ def _place(
             if not _ik(d0, d1, d2, legf[leg, L_L1], legf[leg, L_L2], signs, sc[leg], H[leg]):
                 return False
             if legf[leg, L_MASS] > 0.0:  # a massless leg's pose does not move the COM
-                _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF)
+                # (R, which the COM does not need, once placed)
+                _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF, False)
                 for b in range(6):
                     m = lmass[leg, b]
                     cx += m * Cx[leg, b, 0]
@@ -743,7 +781,11 @@ def _place(
         if worst <= _COM_TOL:
             for leg in range(2):  # massless legs: their pose, for the torques
                 if not legf[leg, L_MASS] > 0.0:
-                    _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF)
+                    _pose(
+                        leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF, True
+                    )
+                elif legf[leg, L_CANONICAL] > 0.0:
+                    _rot_canonical(sc[leg], R[leg])
             return True
         if it == _COM_MAX_ITER or not math.isfinite(worst):
             return False
