@@ -1056,8 +1056,10 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
         reach = gc_w <= lim[GEOMETRY] + tolerance
         _grid_kind(bnd, n_samples, ts, ss, ks)
         _hull_prep(s, W, hx_azr, hy_azr, hull)
-        for j in range(_N_TRK):  # the angle trackers: largest -inf, smallest +inf
-            trk[j] = -np.inf if j % 10 < 5 else np.inf
+        for j in range(0, _N_TRK, 10):  # the angle trackers: largest -inf, smallest +inf
+            for m in range(5):
+                trk[j + m] = -np.inf
+                trk[j + 5 + m] = np.inf
         zmp_w = -np.inf
         a2_w = -np.inf  # FFL tracks the squared acceleration (sqrt is monotone)
         yaw_w = -np.inf
