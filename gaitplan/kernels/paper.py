@@ -253,45 +253,48 @@ def _grid_impl(bnd, n, t, seg, kind, with_kind):
     span = bnd[nb_ - 1] - bnd[0]
     # Boundary samples in time order (inner boundaries are non-decreasing): the b-th is
     # bnd[(b + 1) // 2] in segment b // 2 (each inner boundary twice, ending one segment
-    # and starting the next), computed where needed: this allocates nothing.
+    # and starting the next), computed where needed: this allocates nothing. Before each,
+    # the interior uniform samples (u = linspace(0, 1, n)[1:-1]) that sort before it.
     m = 2 * (nb_ - 2) + 2
-    # Merge with the interior uniform samples (u = linspace(0, 1, n)[1:-1]).
-    iu = 1
-    ib = 0
-    o = 0
     n_u = n - 1
-    tu = 0.0
-    su = 0
-    have_u = False
-    while ib < m or iu < n_u:
-        if iu < n_u and not have_u:
-            tu = t0 + (iu * (1.0 / (n - 1))) * span
-            su = 0
-            for j in range(1, nb_ - 1):
-                if tu >= bnd[j]:
-                    su += 1
-            have_u = True
-        take_u = False
-        tb = bnd[(ib + 1) // 2] if ib < m else 0.0
-        if ib >= m:
-            take_u = True
-        elif iu < n_u:
-            if tu < tb or (tu == tb and su <= ib // 2):
-                take_u = True
-        if take_u:
+    iu = 1
+    o = 0
+    tu, su = _uniform_time(bnd, t0, span, n, iu)
+    for ib in range(m):
+        tb = bnd[(ib + 1) // 2]
+        sb = ib // 2
+        while iu < n_u and (tu < tb or (tu == tb and su <= sb)):
             t[o] = tu
             seg[o] = su
             if with_kind:
                 kind[o] = iu
+            o += 1
             iu += 1
-            have_u = False
-        else:
-            t[o] = tb
-            seg[o] = ib // 2
-            if with_kind:
-                kind[o] = -1 - (ib + 1) // 2
-            ib += 1
+            tu, su = _uniform_time(bnd, t0, span, n, iu)
+        t[o] = tb
+        seg[o] = sb
+        if with_kind:
+            kind[o] = -1 - (ib + 1) // 2
         o += 1
+    while iu < n_u:
+        t[o] = tu
+        seg[o] = su
+        if with_kind:
+            kind[o] = iu
+        o += 1
+        iu += 1
+        tu, su = _uniform_time(bnd, t0, span, n, iu)
+
+
+@nb.njit(cache=True, inline="always")
+def _uniform_time(bnd, t0, span, n, iu):
+    """The iu-th uniform time of :func:`_grid` and its segment (boundaries at or before it)."""
+    tu = t0 + (iu * (1.0 / (n - 1))) * span
+    su = 0
+    for j in range(1, _N_BOUND - 1):
+        if tu >= bnd[j]:
+            su += 1
+    return tu, su
 
 
 #: Layout of the per-candidate tables of the sample loop (``pre``, :func:`_tables`).
