@@ -315,18 +315,28 @@ def _tables(tab, bnd, om, t_ss, n, pre):
     calling exp and sincos (the recurrences drift by about one ulp a step: 1e-14 relative
     over a step's 64 samples). At the boundaries they are evaluated directly. The x formula
     needs exp(om (t - t0_seg)) = exp(om t) exp(-om t0_seg): xf, xfi are exp(-+om t0_seg).
+    The segments start at t0_seg = -T/2, -T_c/2, 0, T_c/2, T/2 (:func:`_setup`), which are
+    bnd[0], bnd[2], 0, bnd[3] and bnd[5], and the boundaries are symmetric (bnd[5 - j] =
+    -bnd[j], and -om t0 = om (-t0) exactly): xf and xfi are the boundaries' exponentials
+    (exp(0) = 1), and the boundaries' cos and sin are those of the first half (cos even,
+    sin odd; libm's are symmetric): 6 exp and 3 sincos instead of 16 and 6.
     """
-    for j in range(_N_SEG):
-        pre[_P_XF + j] = math.exp(-om * tab[0, j])
-        pre[_P_XFI + j] = math.exp(om * tab[0, j])
-    k = math.pi / t_ss
     for j in range(_N_BOUND):
         e = math.exp(om * bnd[j])
         pre[_P_EB + j] = e
         pre[_P_IEB + j] = 1.0 / e
+    for j, b in enumerate((0, 2, -1, 3, 5)):
+        pre[_P_XFI + j] = 1.0 if b < 0 else pre[_P_EB + b]
+        pre[_P_XF + j] = 1.0 if b < 0 else pre[_P_EB + _N_BOUND - 1 - b]
+    k = math.pi / t_ss
+    for j in range(_N_BOUND // 2):
         u = k * bnd[j]
-        pre[_P_CB + j] = math.cos(u)
-        pre[_P_SB + j] = math.sin(u)
+        c = math.cos(u)
+        s = math.sin(u)
+        pre[_P_CB + j] = c
+        pre[_P_SB + j] = s
+        pre[_P_CB + _N_BOUND - 1 - j] = c
+        pre[_P_SB + _N_BOUND - 1 - j] = -s
     _uniform_tables(bnd, om, k, n, pre, _P_E1)
     _uniform_tables(bnd, om, k, _N_BRACKET, pre, _P_G)
 
@@ -791,7 +801,7 @@ def _track_leg(trk, leg, ts, ag, n):
     theta2 = atan2(s2, c2) increases with s2 while c2 > 0 (|theta2| < pi/2), theta3 with
     s3 while X > 0, theta4 = acos(c4) decreases with c4, phi = theta3 + theta4 increases
     with sin phi while X > 0 and cos phi > 0 (then -pi/2 < phi < pi/2). The angles are
-    computed at the extremes only (:func:`_joint_excess`); elsewhere exactly, with atan2,
+    computed at the extremes only (:func:`_leg_excess`); elsewhere exactly, with atan2,
     in a second loop that runs only where some sample needs it. The surrogates' extremes
     stay in registers with their samples (a call in the loop would spill them; in trk an
     update stores five numbers, and a surrogate moving monotonically updates at every
@@ -912,13 +922,12 @@ def _extreme(trk, o, k, side, t0):
 
 
 @nb.njit(cache=True, inline="always")
-def _joint_excess(trk, o, k, neg, sign, lo, up, t0):
+def _joint_excess(a_hi, t_hi, a_lo, t_lo, neg, sign, lo, up):
     """(largest excursion, time) beyond [lo, up] over the samples of joint angle
-    q = sign theta, theta = -angle k if neg else angle k (o: the leg's and angle's slot).
+    q = sign theta, theta = -angle if neg else the angle, whose largest value over the
+    samples is a_hi (at t_hi) and smallest a_lo (at t_lo) (:func:`_extreme`).
     max over samples of q - up is max q - up exactly (rounding is monotone), and likewise
     lo - min q."""
-    a_hi, t_hi = _extreme(trk, o, k, 0, t0)
-    a_lo, t_lo = _extreme(trk, o, k, 1, t0)
     if neg:
         a_hi, t_hi, a_lo, t_lo = -a_lo, t_lo, -a_hi, t_hi
     if sign >= 0.0:
@@ -926,6 +935,14 @@ def _joint_excess(trk, o, k, neg, sign, lo, up, t0):
     else:
         q_hi, tq_hi, q_lo, tq_lo = sign * a_lo, t_lo, sign * a_hi, t_hi
     return _pick(lo - q_lo, tq_lo, q_hi - up, tq_hi, True)
+
+
+@nb.njit(cache=True, inline="always")
+def _angle_excess(trk, o, k, neg, sign, lo, up, t0):
+    """:func:`_joint_excess` of angle k (o: the leg's and angle's slot in trk)."""
+    a_hi, t_hi = _extreme(trk, o, k, 0, t0)
+    a_lo, t_lo = _extreme(trk, o, k, 1, t0)
+    return _joint_excess(a_hi, t_hi, a_lo, t_lo, neg, sign, lo, up)
 
 
 @nb.njit(cache=True, inline="always")
@@ -937,16 +954,19 @@ def _leg_excess(trk, leg, qlim, t0):
     q0 = qlim[0] * 0.0  # joint 0 does not move
     best = max(q0 - qlim[12], qlim[6] - q0)
     bt = t0
-    # joints 1..5: theta2, theta3, theta4, -(theta3 + theta4), -theta2
-    v, t = _joint_excess(trk, o, 0, False, qlim[1], qlim[7], qlim[13], t0)
+    # joints 1..5: theta2, theta3, theta4, -(theta3 + theta4), -theta2 (theta2's extremes
+    # found once for joints 1 and 5)
+    a_hi, t_hi = _extreme(trk, o, 0, 0, t0)
+    a_lo, t_lo = _extreme(trk, o, 0, 1, t0)
+    v, t = _joint_excess(a_hi, t_hi, a_lo, t_lo, False, qlim[1], qlim[7], qlim[13])
     best, bt = _pick(v, t, best, bt, True)
-    v, t = _joint_excess(trk, o + 10, 1, False, qlim[2], qlim[8], qlim[14], t0)
+    v, t = _angle_excess(trk, o + 10, 1, False, qlim[2], qlim[8], qlim[14], t0)
     best, bt = _pick(v, t, best, bt, True)
-    v, t = _joint_excess(trk, o + 20, 2, False, qlim[3], qlim[9], qlim[15], t0)
+    v, t = _angle_excess(trk, o + 20, 2, False, qlim[3], qlim[9], qlim[15], t0)
     best, bt = _pick(v, t, best, bt, True)
-    v, t = _joint_excess(trk, o + 30, 3, True, qlim[4], qlim[10], qlim[16], t0)
+    v, t = _angle_excess(trk, o + 30, 3, True, qlim[4], qlim[10], qlim[16], t0)
     best, bt = _pick(v, t, best, bt, True)
-    v, t = _joint_excess(trk, o, 0, True, qlim[5], qlim[11], qlim[17], t0)
+    v, t = _joint_excess(a_hi, t_hi, a_lo, t_lo, True, qlim[5], qlim[11], qlim[17])
     best, bt = _pick(v, t, best, bt, True)
     return best, bt
 
