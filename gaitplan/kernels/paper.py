@@ -374,26 +374,39 @@ def _sample_exps(kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd):
 
 
 @nb.njit(cache=True, inline="always")
-def _state_e(tab, om, t, seg, ex, iex, ey, iey):
-    """:func:`_state` given its exponentials: ex, iex = exp(+-om (t - t0_seg)) for x and
-    ey, iey = exp(+-om t) for y; returns (x, y, xd, yd, xdd, ydd, p, q)."""
+def _seg_coef(tab, pre, seg):
+    """Segment seg's column of tab and its xf, xfi (:func:`_tables`) for :func:`_state_e`,
+    which the sample loops read once a segment (their samples are in segment order): in
+    the loop, a load of tab or pre reloads its row's address too (the scratch's views may
+    alias the loop's stores, so LLVM keeps neither in registers)."""
+    return (
+        tab[0, seg], tab[1, seg], tab[2, seg], tab[3, seg],
+        tab[4, seg], tab[5, seg], tab[6, seg], tab[7, seg],
+        pre[_P_XF + seg], pre[_P_XFI + seg],
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
+def _state_e(co, om, t, ey, iey):
+    """:func:`_state` given its segment's coefficients co (:func:`_seg_coef`) and the
+    exponentials ey, iey = exp(+-om t) (those of x, exp(+-om (t - t0_seg)), are ey xf and
+    iey xfi); returns (x, y, xd, yd, xdd, ydd, p, q)."""
+    x_t0, x_a, x_b, x_c2, y_t0, y_a, y_b, y_d2, xf, xfi = co
+    ex = ey * xf
+    iex = iey * xfi
     w2 = om * om
-    tau = t - tab[0, seg]
-    b = tab[2, seg]
-    p = b * tau + tab[1, seg]
-    c2 = tab[3, seg]
-    xs = (ex - iex) * c2
+    tau = t - x_t0
+    p = x_b * tau + x_a
+    xs = (ex - iex) * x_c2
     x = p + xs
     xdd = xs * w2
-    xd = (ex + iex) * c2 * om + b
-    tau = t - tab[4, seg]
-    b = tab[6, seg]
-    q = b * tau + tab[5, seg]
-    d2 = tab[7, seg]
-    yc = (ey + iey) * d2
+    xd = (ex + iex) * x_c2 * om + x_b
+    tau = t - y_t0
+    q = y_b * tau + y_a
+    yc = (ey + iey) * y_d2
     y = q + yc
     ydd = yc * w2
-    yd = (ey - iey) * d2 * om + b
+    yd = (ey - iey) * y_d2 * om + y_b
     return x, y, xd, yd, xdd, ydd, p, q
 
 
@@ -474,16 +487,19 @@ def _reach_grid_e(tab, om, S, C, t_ss, zc, tg, sg, kg, pre, soles, offs, fgg):
     kz = -(2.0 * math.pi * C / t_ss)
     kxx = -S * k * k
     kzz = -2.0 * C * k * k
+    cur = 0
+    co = _seg_coef(tab, pre, cur)
     for i in range(tg.shape[0]):
         t = tg[i]
         seg = sg[i]
         kd = kg[i]
+        if seg != cur:
+            cur = seg
+            co = _seg_coef(tab, pre, cur)
         ey, iey, cu, su, e_u, ie_u, c_u, s_u = _sample_exps(
             kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd
         )
-        x, y, xd, yd, xdd, ydd, _, _ = _state_e(
-            tab, om, t, seg, ey * pre[_P_XF + seg], iey * pre[_P_XFI + seg], ey, iey
-        )
+        x, y, xd, yd, xdd, ydd, _, _ = _state_e(co, om, t, ey, iey)
         ph = _phase(seg)
         if ph == 1:
             w0 = su * S
@@ -1104,17 +1120,20 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
         s_u = pre[_P_S1]
         cd = pre[_P_CD]
         sd = pre[_P_SD]
+        cur = 0
+        co = _seg_coef(tab, pre, cur)
         for i in range(n):
             t = ts[i]
             seg = ss[i]
             kd = ks[i]
+            if seg != cur:
+                cur = seg
+                co = _seg_coef(tab, pre, cur)
             ph = _phase(seg)
             ey, iey, cu, su, e_u, ie_u, c_u, s_u = _sample_exps(
                 kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd
             )
-            x, y, xd, yd, xdd, ydd, p, q = _state_e(
-                tab, om, t, seg, ey * pre[_P_XF + seg], iey * pre[_P_XFI + seg], ey, iey
-            )
+            x, y, xd, yd, xdd, ydd, p, q = _state_e(co, om, t, ey, iey)
             # SC
             if ph == 1:
                 d = _box_sdf(p, q - 0.5 * W, hx_azr, hy_azr)
