@@ -416,32 +416,42 @@ def _phase(seg):
 
 
 @nb.njit(cache=True, inline="always")
-def _dd(st, sw, sole, off, swing, zc):
-    """(f, g, g') of one leg from the COM state st and the swing sole sw at one time."""
+def _dd(st, sw, ends, swing, zc):
+    """(f, g, g') of one leg (its :func:`_leg_ends`) from the COM state st and the swing
+    sole sw at one time."""
     return _dd_v(
         st[0], st[1], st[2], st[3], st[4], st[5],
-        sw[0], sw[1], sw[2], sw[3], sw[4], sw[5], sole, off, swing, zc,
+        sw[0], sw[1], sw[2], sw[3], sw[4], sw[5], ends, swing, zc,
     )  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
-def _dd_v(x, y, xd, yd, xdd, ydd, s0, s1, s2, s3, s4, s5, sole, off, swing, zc):
-    """:func:`_dd` from the values of st (x .. ydd) and sw (s0 .. s5)."""
+def _leg_ends(sole, off):
+    """What :func:`_dd_v` needs of a leg's sole and offset: (sole + off) per axis, and the
+    offset's x and z (the swing leg's sole moves in x and z)."""
+    return sole[0] + off[0], sole[1] + off[1], sole[2] + off[2], off[0], off[2]
+
+
+@nb.njit(cache=True, inline="always")
+def _dd_v(x, y, xd, yd, xdd, ydd, s0, s1, s2, s3, s4, s5, ends, swing, zc):
+    """:func:`_dd` from the values of st (x .. ydd), sw (s0 .. s5) and the leg's
+    :func:`_leg_ends`."""
+    c0, c1, c2, o0, o2 = ends
     if swing:
-        dx = s0 + off[0] - x
-        dz = s1 + off[2] - zc
+        dx = s0 + o0 - x
+        dz = s1 + o2 - zc
         vx = s2 - xd
         vz = s3
         ax = s4 - xdd
         az = s5
     else:
-        dx = sole[0] + off[0] - x
-        dz = sole[2] + off[2] - zc
+        dx = c0 - x
+        dz = c2 - zc
         vx = -xd
         vz = 0.0
         ax = -xdd
         az = 0.0
-    dy = sole[1] + off[1] - y
+    dy = c1 - y
     vy = -yd
     ay = -ydd
     f = dx * dx + dy * dy + dz * dz
@@ -462,7 +472,7 @@ def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
         _state(tab, om, tg[i], sg[i], st)
         _swing(S, C, t_ss, tg[i], _phase(sg[i]), sw)
         for leg in range(2):
-            f, g, gp = _dd(st, sw, soles[leg], offs[leg], leg == 1, zc)
+            f, g, gp = _dd(st, sw, _leg_ends(soles[leg], offs[leg]), leg == 1, zc)
             fgg[leg, 0, i] = f
             fgg[leg, 1, i] = g
             fgg[leg, 2, i] = gp
@@ -487,6 +497,7 @@ def _reach_grid_e(tab, om, S, C, t_ss, zc, tg, sg, kg, pre, soles, offs, fgg):
     kz = -(2.0 * math.pi * C / t_ss)
     kxx = -S * k * k
     kzz = -2.0 * C * k * k
+    ends = (_leg_ends(soles[0], offs[0]), _leg_ends(soles[1], offs[1]))
     cur = 0
     co = _seg_coef(tab, pre, cur)
     for i in range(tg.shape[0]):
@@ -514,7 +525,7 @@ def _reach_grid_e(tab, om, S, C, t_ss, zc, tg, sg, kg, pre, soles, offs, fgg):
         for leg in range(2):
             f, g, gp = _dd_v(
                 x, y, xd, yd, xdd, ydd, w0, w1, w2, w3, w4, w5,
-                soles[leg], offs[leg], leg == 1, zc,
+                ends[leg], leg == 1, zc,
             )  # fmt: skip
             fgg[leg, 0, i] = f
             fgg[leg, 1, i] = g
@@ -528,8 +539,7 @@ def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, r
     n = tg.shape[0]
     tol = _T_RTOL * T
     for leg in range(2):
-        sole = soles[leg]
-        off = offs[leg]
+        ends = _leg_ends(soles[leg], offs[leg])
         swing = leg == 1
         fmax = -np.inf
         fmin = np.inf
@@ -563,7 +573,7 @@ def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, r
                 _state(tab, om, t, seg, st)
                 if swing:
                     _swing(S, C, t_ss, t, ph, sw)
-                f, g, gp = _dd(st, sw, sole, off, swing, zc)
+                f, g, gp = _dd(st, sw, ends, swing, zc)
                 if (g < 0.0) == neg_lo:
                     lo = t
                 else:
@@ -580,7 +590,7 @@ def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, r
             _state(tab, om, t, seg, st)
             if swing:
                 _swing(S, C, t_ss, t, ph, sw)
-            f, g, gp = _dd(st, sw, sole, off, swing, zc)
+            f, g, gp = _dd(st, sw, ends, swing, zc)
             if f > fmax:
                 fmax = f
                 tmax = t
