@@ -253,45 +253,48 @@ def _grid_impl(bnd, n, t, seg, kind, with_kind):
     span = bnd[nb_ - 1] - bnd[0]
     # Boundary samples in time order (inner boundaries are non-decreasing): the b-th is
     # bnd[(b + 1) // 2] in segment b // 2 (each inner boundary twice, ending one segment
-    # and starting the next), computed where needed: this allocates nothing.
+    # and starting the next), computed where needed: this allocates nothing. Before each,
+    # the interior uniform samples (u = linspace(0, 1, n)[1:-1]) that sort before it.
     m = 2 * (nb_ - 2) + 2
-    # Merge with the interior uniform samples (u = linspace(0, 1, n)[1:-1]).
-    iu = 1
-    ib = 0
-    o = 0
     n_u = n - 1
-    tu = 0.0
-    su = 0
-    have_u = False
-    while ib < m or iu < n_u:
-        if iu < n_u and not have_u:
-            tu = t0 + (iu * (1.0 / (n - 1))) * span
-            su = 0
-            for j in range(1, nb_ - 1):
-                if tu >= bnd[j]:
-                    su += 1
-            have_u = True
-        take_u = False
-        tb = bnd[(ib + 1) // 2] if ib < m else 0.0
-        if ib >= m:
-            take_u = True
-        elif iu < n_u:
-            if tu < tb or (tu == tb and su <= ib // 2):
-                take_u = True
-        if take_u:
+    iu = 1
+    o = 0
+    tu, su = _uniform_time(bnd, t0, span, n, iu)
+    for ib in range(m):
+        tb = bnd[(ib + 1) // 2]
+        sb = ib // 2
+        while iu < n_u and (tu < tb or (tu == tb and su <= sb)):
             t[o] = tu
             seg[o] = su
             if with_kind:
                 kind[o] = iu
+            o += 1
             iu += 1
-            have_u = False
-        else:
-            t[o] = tb
-            seg[o] = ib // 2
-            if with_kind:
-                kind[o] = -1 - (ib + 1) // 2
-            ib += 1
+            tu, su = _uniform_time(bnd, t0, span, n, iu)
+        t[o] = tb
+        seg[o] = sb
+        if with_kind:
+            kind[o] = -1 - (ib + 1) // 2
         o += 1
+    while iu < n_u:
+        t[o] = tu
+        seg[o] = su
+        if with_kind:
+            kind[o] = iu
+        o += 1
+        iu += 1
+        tu, su = _uniform_time(bnd, t0, span, n, iu)
+
+
+@nb.njit(cache=True, inline="always")
+def _uniform_time(bnd, t0, span, n, iu):
+    """The iu-th uniform time of :func:`_grid` and its segment (boundaries at or before it)."""
+    tu = t0 + (iu * (1.0 / (n - 1))) * span
+    su = 0
+    for j in range(1, _N_BOUND - 1):
+        if tu >= bnd[j]:
+            su += 1
+    return tu, su
 
 
 #: Layout of the per-candidate tables of the sample loop (``pre``, :func:`_tables`).
@@ -312,18 +315,28 @@ def _tables(tab, bnd, om, t_ss, n, pre):
     calling exp and sincos (the recurrences drift by about one ulp a step: 1e-14 relative
     over a step's 64 samples). At the boundaries they are evaluated directly. The x formula
     needs exp(om (t - t0_seg)) = exp(om t) exp(-om t0_seg): xf, xfi are exp(-+om t0_seg).
+    The segments start at t0_seg = -T/2, -T_c/2, 0, T_c/2, T/2 (:func:`_setup`), which are
+    bnd[0], bnd[2], 0, bnd[3] and bnd[5], and the boundaries are symmetric (bnd[5 - j] =
+    -bnd[j], and -om t0 = om (-t0) exactly): xf and xfi are the boundaries' exponentials
+    (exp(0) = 1), and the boundaries' cos and sin are those of the first half (cos even,
+    sin odd; libm's are symmetric): 6 exp and 3 sincos instead of 16 and 6.
     """
-    for j in range(_N_SEG):
-        pre[_P_XF + j] = math.exp(-om * tab[0, j])
-        pre[_P_XFI + j] = math.exp(om * tab[0, j])
-    k = math.pi / t_ss
     for j in range(_N_BOUND):
         e = math.exp(om * bnd[j])
         pre[_P_EB + j] = e
         pre[_P_IEB + j] = 1.0 / e
+    for j, b in enumerate((0, 2, -1, 3, 5)):
+        pre[_P_XFI + j] = 1.0 if b < 0 else pre[_P_EB + b]
+        pre[_P_XF + j] = 1.0 if b < 0 else pre[_P_EB + _N_BOUND - 1 - b]
+    k = math.pi / t_ss
+    for j in range(_N_BOUND // 2):
         u = k * bnd[j]
-        pre[_P_CB + j] = math.cos(u)
-        pre[_P_SB + j] = math.sin(u)
+        c = math.cos(u)
+        s = math.sin(u)
+        pre[_P_CB + j] = c
+        pre[_P_SB + j] = s
+        pre[_P_CB + _N_BOUND - 1 - j] = c
+        pre[_P_SB + _N_BOUND - 1 - j] = -s
     _uniform_tables(bnd, om, k, n, pre, _P_E1)
     _uniform_tables(bnd, om, k, _N_BRACKET, pre, _P_G)
 
@@ -361,26 +374,39 @@ def _sample_exps(kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd):
 
 
 @nb.njit(cache=True, inline="always")
-def _state_e(tab, om, t, seg, ex, iex, ey, iey):
-    """:func:`_state` given its exponentials: ex, iex = exp(+-om (t - t0_seg)) for x and
-    ey, iey = exp(+-om t) for y; returns (x, y, xd, yd, xdd, ydd, p, q)."""
+def _seg_coef(tab, pre, seg):
+    """Segment seg's column of tab and its xf, xfi (:func:`_tables`) for :func:`_state_e`,
+    which the sample loops read once a segment (their samples are in segment order): in
+    the loop, a load of tab or pre reloads its row's address too (the scratch's views may
+    alias the loop's stores, so LLVM keeps neither in registers)."""
+    return (
+        tab[0, seg], tab[1, seg], tab[2, seg], tab[3, seg],
+        tab[4, seg], tab[5, seg], tab[6, seg], tab[7, seg],
+        pre[_P_XF + seg], pre[_P_XFI + seg],
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, inline="always")
+def _state_e(co, om, t, ey, iey):
+    """:func:`_state` given its segment's coefficients co (:func:`_seg_coef`) and the
+    exponentials ey, iey = exp(+-om t) (those of x, exp(+-om (t - t0_seg)), are ey xf and
+    iey xfi); returns (x, y, xd, yd, xdd, ydd, p, q)."""
+    x_t0, x_a, x_b, x_c2, y_t0, y_a, y_b, y_d2, xf, xfi = co
+    ex = ey * xf
+    iex = iey * xfi
     w2 = om * om
-    tau = t - tab[0, seg]
-    b = tab[2, seg]
-    p = b * tau + tab[1, seg]
-    c2 = tab[3, seg]
-    xs = (ex - iex) * c2
+    tau = t - x_t0
+    p = x_b * tau + x_a
+    xs = (ex - iex) * x_c2
     x = p + xs
     xdd = xs * w2
-    xd = (ex + iex) * c2 * om + b
-    tau = t - tab[4, seg]
-    b = tab[6, seg]
-    q = b * tau + tab[5, seg]
-    d2 = tab[7, seg]
-    yc = (ey + iey) * d2
+    xd = (ex + iex) * x_c2 * om + x_b
+    tau = t - y_t0
+    q = y_b * tau + y_a
+    yc = (ey + iey) * y_d2
     y = q + yc
     ydd = yc * w2
-    yd = (ey - iey) * d2 * om + b
+    yd = (ey - iey) * y_d2 * om + y_b
     return x, y, xd, yd, xdd, ydd, p, q
 
 
@@ -390,32 +416,42 @@ def _phase(seg):
 
 
 @nb.njit(cache=True, inline="always")
-def _dd(st, sw, sole, off, swing, zc):
-    """(f, g, g') of one leg from the COM state st and the swing sole sw at one time."""
+def _dd(st, sw, ends, swing, zc):
+    """(f, g, g') of one leg (its :func:`_leg_ends`) from the COM state st and the swing
+    sole sw at one time."""
     return _dd_v(
         st[0], st[1], st[2], st[3], st[4], st[5],
-        sw[0], sw[1], sw[2], sw[3], sw[4], sw[5], sole, off, swing, zc,
+        sw[0], sw[1], sw[2], sw[3], sw[4], sw[5], ends, swing, zc,
     )  # fmt: skip
 
 
 @nb.njit(cache=True, inline="always")
-def _dd_v(x, y, xd, yd, xdd, ydd, s0, s1, s2, s3, s4, s5, sole, off, swing, zc):
-    """:func:`_dd` from the values of st (x .. ydd) and sw (s0 .. s5)."""
+def _leg_ends(sole, off):
+    """What :func:`_dd_v` needs of a leg's sole and offset: (sole + off) per axis, and the
+    offset's x and z (the swing leg's sole moves in x and z)."""
+    return sole[0] + off[0], sole[1] + off[1], sole[2] + off[2], off[0], off[2]
+
+
+@nb.njit(cache=True, inline="always")
+def _dd_v(x, y, xd, yd, xdd, ydd, s0, s1, s2, s3, s4, s5, ends, swing, zc):
+    """:func:`_dd` from the values of st (x .. ydd), sw (s0 .. s5) and the leg's
+    :func:`_leg_ends`."""
+    c0, c1, c2, o0, o2 = ends
     if swing:
-        dx = s0 + off[0] - x
-        dz = s1 + off[2] - zc
+        dx = s0 + o0 - x
+        dz = s1 + o2 - zc
         vx = s2 - xd
         vz = s3
         ax = s4 - xdd
         az = s5
     else:
-        dx = sole[0] + off[0] - x
-        dz = sole[2] + off[2] - zc
+        dx = c0 - x
+        dz = c2 - zc
         vx = -xd
         vz = 0.0
         ax = -xdd
         az = 0.0
-    dy = sole[1] + off[1] - y
+    dy = c1 - y
     vy = -yd
     ay = -ydd
     f = dx * dx + dy * dy + dz * dz
@@ -436,7 +472,7 @@ def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
         _state(tab, om, tg[i], sg[i], st)
         _swing(S, C, t_ss, tg[i], _phase(sg[i]), sw)
         for leg in range(2):
-            f, g, gp = _dd(st, sw, soles[leg], offs[leg], leg == 1, zc)
+            f, g, gp = _dd(st, sw, _leg_ends(soles[leg], offs[leg]), leg == 1, zc)
             fgg[leg, 0, i] = f
             fgg[leg, 1, i] = g
             fgg[leg, 2, i] = gp
@@ -461,16 +497,20 @@ def _reach_grid_e(tab, om, S, C, t_ss, zc, tg, sg, kg, pre, soles, offs, fgg):
     kz = -(2.0 * math.pi * C / t_ss)
     kxx = -S * k * k
     kzz = -2.0 * C * k * k
+    ends = (_leg_ends(soles[0], offs[0]), _leg_ends(soles[1], offs[1]))
+    cur = 0
+    co = _seg_coef(tab, pre, cur)
     for i in range(tg.shape[0]):
         t = tg[i]
         seg = sg[i]
         kd = kg[i]
+        if seg != cur:
+            cur = seg
+            co = _seg_coef(tab, pre, cur)
         ey, iey, cu, su, e_u, ie_u, c_u, s_u = _sample_exps(
             kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd
         )
-        x, y, xd, yd, xdd, ydd, _, _ = _state_e(
-            tab, om, t, seg, ey * pre[_P_XF + seg], iey * pre[_P_XFI + seg], ey, iey
-        )
+        x, y, xd, yd, xdd, ydd, _, _ = _state_e(co, om, t, ey, iey)
         ph = _phase(seg)
         if ph == 1:
             w0 = su * S
@@ -485,7 +525,7 @@ def _reach_grid_e(tab, om, S, C, t_ss, zc, tg, sg, kg, pre, soles, offs, fgg):
         for leg in range(2):
             f, g, gp = _dd_v(
                 x, y, xd, yd, xdd, ydd, w0, w1, w2, w3, w4, w5,
-                soles[leg], offs[leg], leg == 1, zc,
+                ends[leg], leg == 1, zc,
             )  # fmt: skip
             fgg[leg, 0, i] = f
             fgg[leg, 1, i] = g
@@ -499,8 +539,7 @@ def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, r
     n = tg.shape[0]
     tol = _T_RTOL * T
     for leg in range(2):
-        sole = soles[leg]
-        off = offs[leg]
+        ends = _leg_ends(soles[leg], offs[leg])
         swing = leg == 1
         fmax = -np.inf
         fmin = np.inf
@@ -534,7 +573,7 @@ def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, r
                 _state(tab, om, t, seg, st)
                 if swing:
                     _swing(S, C, t_ss, t, ph, sw)
-                f, g, gp = _dd(st, sw, sole, off, swing, zc)
+                f, g, gp = _dd(st, sw, ends, swing, zc)
                 if (g < 0.0) == neg_lo:
                     lo = t
                 else:
@@ -551,7 +590,7 @@ def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, r
             _state(tab, om, t, seg, st)
             if swing:
                 _swing(S, C, t_ss, t, ph, sw)
-            f, g, gp = _dd(st, sw, sole, off, swing, zc)
+            f, g, gp = _dd(st, sw, ends, swing, zc)
             if f > fmax:
                 fmax = f
                 tmax = t
@@ -788,7 +827,7 @@ def _track_leg(trk, leg, ts, ag, n):
     theta2 = atan2(s2, c2) increases with s2 while c2 > 0 (|theta2| < pi/2), theta3 with
     s3 while X > 0, theta4 = acos(c4) decreases with c4, phi = theta3 + theta4 increases
     with sin phi while X > 0 and cos phi > 0 (then -pi/2 < phi < pi/2). The angles are
-    computed at the extremes only (:func:`_joint_excess`); elsewhere exactly, with atan2,
+    computed at the extremes only (:func:`_leg_excess`); elsewhere exactly, with atan2,
     in a second loop that runs only where some sample needs it. The surrogates' extremes
     stay in registers with their samples (a call in the loop would spill them; in trk an
     update stores five numbers, and a surrogate moving monotonically updates at every
@@ -909,13 +948,12 @@ def _extreme(trk, o, k, side, t0):
 
 
 @nb.njit(cache=True, inline="always")
-def _joint_excess(trk, o, k, neg, sign, lo, up, t0):
+def _joint_excess(a_hi, t_hi, a_lo, t_lo, neg, sign, lo, up):
     """(largest excursion, time) beyond [lo, up] over the samples of joint angle
-    q = sign theta, theta = -angle k if neg else angle k (o: the leg's and angle's slot).
+    q = sign theta, theta = -angle if neg else the angle, whose largest value over the
+    samples is a_hi (at t_hi) and smallest a_lo (at t_lo) (:func:`_extreme`).
     max over samples of q - up is max q - up exactly (rounding is monotone), and likewise
     lo - min q."""
-    a_hi, t_hi = _extreme(trk, o, k, 0, t0)
-    a_lo, t_lo = _extreme(trk, o, k, 1, t0)
     if neg:
         a_hi, t_hi, a_lo, t_lo = -a_lo, t_lo, -a_hi, t_hi
     if sign >= 0.0:
@@ -923,6 +961,14 @@ def _joint_excess(trk, o, k, neg, sign, lo, up, t0):
     else:
         q_hi, tq_hi, q_lo, tq_lo = sign * a_lo, t_lo, sign * a_hi, t_hi
     return _pick(lo - q_lo, tq_lo, q_hi - up, tq_hi, True)
+
+
+@nb.njit(cache=True, inline="always")
+def _angle_excess(trk, o, k, neg, sign, lo, up, t0):
+    """:func:`_joint_excess` of angle k (o: the leg's and angle's slot in trk)."""
+    a_hi, t_hi = _extreme(trk, o, k, 0, t0)
+    a_lo, t_lo = _extreme(trk, o, k, 1, t0)
+    return _joint_excess(a_hi, t_hi, a_lo, t_lo, neg, sign, lo, up)
 
 
 @nb.njit(cache=True, inline="always")
@@ -934,16 +980,19 @@ def _leg_excess(trk, leg, qlim, t0):
     q0 = qlim[0] * 0.0  # joint 0 does not move
     best = max(q0 - qlim[12], qlim[6] - q0)
     bt = t0
-    # joints 1..5: theta2, theta3, theta4, -(theta3 + theta4), -theta2
-    v, t = _joint_excess(trk, o, 0, False, qlim[1], qlim[7], qlim[13], t0)
+    # joints 1..5: theta2, theta3, theta4, -(theta3 + theta4), -theta2 (theta2's extremes
+    # found once for joints 1 and 5)
+    a_hi, t_hi = _extreme(trk, o, 0, 0, t0)
+    a_lo, t_lo = _extreme(trk, o, 0, 1, t0)
+    v, t = _joint_excess(a_hi, t_hi, a_lo, t_lo, False, qlim[1], qlim[7], qlim[13])
     best, bt = _pick(v, t, best, bt, True)
-    v, t = _joint_excess(trk, o + 10, 1, False, qlim[2], qlim[8], qlim[14], t0)
+    v, t = _angle_excess(trk, o + 10, 1, False, qlim[2], qlim[8], qlim[14], t0)
     best, bt = _pick(v, t, best, bt, True)
-    v, t = _joint_excess(trk, o + 20, 2, False, qlim[3], qlim[9], qlim[15], t0)
+    v, t = _angle_excess(trk, o + 20, 2, False, qlim[3], qlim[9], qlim[15], t0)
     best, bt = _pick(v, t, best, bt, True)
-    v, t = _joint_excess(trk, o + 30, 3, True, qlim[4], qlim[10], qlim[16], t0)
+    v, t = _angle_excess(trk, o + 30, 3, True, qlim[4], qlim[10], qlim[16], t0)
     best, bt = _pick(v, t, best, bt, True)
-    v, t = _joint_excess(trk, o, 0, True, qlim[5], qlim[11], qlim[17], t0)
+    v, t = _joint_excess(a_hi, t_hi, a_lo, t_lo, True, qlim[5], qlim[11], qlim[17])
     best, bt = _pick(v, t, best, bt, True)
     return best, bt
 
@@ -1056,8 +1105,10 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
         reach = gc_w <= lim[GEOMETRY] + tolerance
         _grid_kind(bnd, n_samples, ts, ss, ks)
         _hull_prep(s, W, hx_azr, hy_azr, hull)
-        for j in range(_N_TRK):  # the angle trackers: largest -inf, smallest +inf
-            trk[j] = -np.inf if j % 10 < 5 else np.inf
+        for j in range(0, _N_TRK, 10):  # the angle trackers: largest -inf, smallest +inf
+            for m in range(5):
+                trk[j + m] = -np.inf
+                trk[j + 5 + m] = np.inf
         zmp_w = -np.inf
         a2_w = -np.inf  # FFL tracks the squared acceleration (sqrt is monotone)
         yaw_w = -np.inf
@@ -1079,17 +1130,20 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
         s_u = pre[_P_S1]
         cd = pre[_P_CD]
         sd = pre[_P_SD]
+        cur = 0
+        co = _seg_coef(tab, pre, cur)
         for i in range(n):
             t = ts[i]
             seg = ss[i]
             kd = ks[i]
+            if seg != cur:
+                cur = seg
+                co = _seg_coef(tab, pre, cur)
             ph = _phase(seg)
             ey, iey, cu, su, e_u, ie_u, c_u, s_u = _sample_exps(
                 kd, pre, e_u, ie_u, c_u, s_u, r_u, ir_u, cd, sd
             )
-            x, y, xd, yd, xdd, ydd, p, q = _state_e(
-                tab, om, t, seg, ey * pre[_P_XF + seg], iey * pre[_P_XFI + seg], ey, iey
-            )
+            x, y, xd, yd, xdd, ydd, p, q = _state_e(co, om, t, ey, iey)
             # SC
             if ph == 1:
                 d = _box_sdf(p, q - 0.5 * W, hx_azr, hy_azr)
