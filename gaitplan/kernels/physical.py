@@ -369,13 +369,14 @@ def _put_rxry(R, i, s2, c2, sb, cb):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com, with_rot):
+def _fk_canonical(leg, pos, com, sole, sc, signs, p, w, c, s_fk, with_com):
     """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
     axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
     = 0 = theta_2 + theta_6 the links' frames are I, Rx(t2), Rx(t2) Ry(t3),
     Rx(t2) Ry(t3 + t4), Rx(t2), I. The products with them are written out (:func:`_rxry`,
-    the sines and cosines held in locals) instead of dense 3x3 ones read back from R, which
-    is written only ``with_rot`` (:func:`_rot_canonical` writes it after the placement)."""
+    the sines and cosines held in locals) instead of dense 3x3 ones read back from R: the
+    links' frames R are not written here (:func:`_rot_canonical` writes them once the
+    placement has converged; its Newton evaluations do not read them)."""
     s2 = sc[0, 1]
     c2 = sc[1, 1]
     s3 = sc[0, 2]
@@ -393,8 +394,6 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, R, p, w, c, s_fk, with_com, wi
         cx = c2 if 1 <= i <= 4 else 1.0
         sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
         cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
-        if with_rot:
-            _put_rxry(R, i, sx, cx, sb, cb)
         if i == 0:
             p0 = pos[leg, 0, 0]
             p1 = pos[leg, 0, 1]
@@ -527,10 +526,10 @@ def _fk(leg, pos, rot, rot_eye, axes, ax_k, com, sole, sc, signs, R, p, w, c, s_
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF, with_rot):
+def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF):
     """The chain pose of leg ``leg`` from its IK (sc[leg]) into R .. SF[leg] (the links'
     COMs Cx only for a leg with mass: nothing reads them for a massless one; R of a
-    canonical leg only ``with_rot``)."""
+    canonical leg not: :func:`_rot_canonical`)."""
     massive = legf[leg, L_MASS] > 0.0
     sole = legf[leg, L_SOLE : L_SOLE + 3]
     signs = legf[leg, L_SIGNS : L_SIGNS + 6]
@@ -542,13 +541,11 @@ def _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF, 
             sole,
             sc[leg],
             signs,
-            R[leg],
             P[leg],
             Wx[leg],
             Cx[leg],
             SF[leg],
             massive,
-            with_rot,
         )
     else:
         _fk(
@@ -753,8 +750,7 @@ def _place(
             if not _ik(d0, d1, d2, legf[leg, L_L1], legf[leg, L_L2], signs, sc[leg], H[leg]):
                 return False
             if legf[leg, L_MASS] > 0.0:  # a massless leg's pose does not move the COM
-                # (R, which the COM does not need, once placed)
-                _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF, False)
+                _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF)
                 for b in range(6):
                     m = lmass[leg, b]
                     cx += m * Cx[leg, b, 0]
@@ -781,10 +777,8 @@ def _place(
         if worst <= _COM_TOL:
             for leg in range(2):  # massless legs: their pose, for the torques
                 if not legf[leg, L_MASS] > 0.0:
-                    _pose(
-                        leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF, True
-                    )
-                elif legf[leg, L_CANONICAL] > 0.0:
+                    _pose(leg, legf, pos, rot, rot_eye, axes, ax_k, lcom, sc, R, P, Wx, Cx, SF)
+                if legf[leg, L_CANONICAL] > 0.0:  # the links' frames, once placed
                     _rot_canonical(sc[leg], R[leg])
             return True
         if it == _COM_MAX_ITER or not math.isfinite(worst):
