@@ -34,6 +34,7 @@ from gaitplan.search.runner import (
     stop_executor,
     warm_up,
 )
+from gaitplan.viz.plots import import_for_drawing, plot_feasibility, plot_sweep
 
 #: Columns of the main job's table (CSV and JSON keys).
 TABLE_COLUMNS = (
@@ -285,15 +286,7 @@ def _box_centre(bounds: Bounds) -> tuple[float, float]:
     return (sum(bounds.step_length) / 2, sum(bounds.com_height) / 2)
 
 
-def _import_matplotlib() -> None:
-    from gaitplan.viz.plots import import_for_drawing
-
-    import_for_drawing()
-
-
 def _plot(kind: str, path: Path, *args) -> None:
-    from gaitplan.viz.plots import plot_feasibility, plot_sweep
-
     (plot_feasibility if kind == "fig5" else plot_sweep)(*args[:1], path, *args[1:])
 
 
@@ -307,7 +300,7 @@ class _Plotter:
 
     def __init__(self):
         self.pool = ProblemPool(1)
-        self.pool.submit(_import_matplotlib)  # forks the process now
+        self.pool.submit(import_for_drawing)  # forks the process now
         self.fig5: Future | None = None
         #: Fig. 6 drawn ahead: (its future, the positions of the speeds it took as infeasible).
         self.fig6_ahead: tuple[Future, list[int]] | None = None
