@@ -14,6 +14,8 @@ Typical use::
     best = optimize(problem, 0.4)
 """
 
+from typing import TYPE_CHECKING
+
 from gaitplan.exceptions import (
     GaitplanError,
     ParameterError,
@@ -22,46 +24,95 @@ from gaitplan.exceptions import (
     UnreachablePoseError,
     ViewerError,
 )
-from gaitplan.model.methods import METHODS, make_pattern
-from gaitplan.model.natural import Natural1Pattern, Natural2Pattern, NaturalZMPPattern
-from gaitplan.model.params import BipedParams, FootParams, GaitParams, Limits, MotorParams
-from gaitplan.model.pattern import GaitBatch, StepPattern, StepSamples
-from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
-from gaitplan.model.walk import Walk, walk
-from gaitplan.robot.biped import Leg, Robot, load_paper_robot
-from gaitplan.scoring.constraints import (
-    CONSTRAINT_NAMES,
-    DEFAULT_CONSTRAINTS,
-    Constraint,
-    ConstraintResult,
-)
-from gaitplan.scoring.energy import PowerCoefficients, power_coefficients
-from gaitplan.scoring.problem import EvalResult, ModelOptions, Problem, Scores, evaluate
-from gaitplan.search.optimizer import (
-    Bounds,
-    FeasibilityMap,
-    Optimum,
-    feasibility_map,
-    optimize,
-)
-from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, make_executor, run_jobs
 
 __version__ = "0.1.0"
 
-#: Exports imported on first use: writing a URDF needs yourdfpy (and its trimesh
-#: and SciPy chain), which loading or scoring a robot does not.
-_LAZY = {"paper_biped_urdf": "gaitplan.robot.urdf", "write_urdf": "gaitplan.robot.urdf"}
+#: Where each export but the exceptions is defined. They are imported on first use
+#: (PEP 562): ``import gaitplan`` and its light modules (the command line's parsers, the
+#: plotting) then need neither numpy nor Pinocchio, so the main job can fork its plot
+#: process before loading them; and writing a URDF needs yourdfpy (and its trimesh and
+#: SciPy chain), which loading or scoring a robot does not.
+_EXPORTS = {
+    "METHODS": "gaitplan.model.methods",
+    "make_pattern": "gaitplan.model.methods",
+    "Natural1Pattern": "gaitplan.model.natural",
+    "Natural2Pattern": "gaitplan.model.natural",
+    "NaturalZMPPattern": "gaitplan.model.natural",
+    "BipedParams": "gaitplan.model.params",
+    "FootParams": "gaitplan.model.params",
+    "GaitParams": "gaitplan.model.params",
+    "Limits": "gaitplan.model.params",
+    "MotorParams": "gaitplan.model.params",
+    "GaitBatch": "gaitplan.model.pattern",
+    "StepPattern": "gaitplan.model.pattern",
+    "StepSamples": "gaitplan.model.pattern",
+    "FixedZMPPattern": "gaitplan.model.proposed",
+    "ProposedPattern": "gaitplan.model.proposed",
+    "Walk": "gaitplan.model.walk",
+    "walk": "gaitplan.model.walk",
+    "Leg": "gaitplan.robot.biped",
+    "Robot": "gaitplan.robot.biped",
+    "load_paper_robot": "gaitplan.robot.biped",
+    "CONSTRAINT_NAMES": "gaitplan.scoring.constraints",
+    "Constraint": "gaitplan.scoring.constraints",
+    "ConstraintResult": "gaitplan.scoring.constraints",
+    "DEFAULT_CONSTRAINTS": "gaitplan.scoring.constraints",
+    "PowerCoefficients": "gaitplan.scoring.energy",
+    "power_coefficients": "gaitplan.scoring.energy",
+    "EvalResult": "gaitplan.scoring.problem",
+    "ModelOptions": "gaitplan.scoring.problem",
+    "Problem": "gaitplan.scoring.problem",
+    "Scores": "gaitplan.scoring.problem",
+    "evaluate": "gaitplan.scoring.problem",
+    "Bounds": "gaitplan.search.results",
+    "FeasibilityMap": "gaitplan.search.results",
+    "Optimum": "gaitplan.search.results",
+    "feasibility_map": "gaitplan.search.optimizer",
+    "optimize": "gaitplan.search.optimizer",
+    "FeasibilityMapJob": "gaitplan.search.runner",
+    "OptimizeJob": "gaitplan.search.runner",
+    "make_executor": "gaitplan.search.runner",
+    "run_jobs": "gaitplan.search.runner",
+    "paper_biped_urdf": "gaitplan.robot.urdf",
+    "write_urdf": "gaitplan.robot.urdf",
+}
+
+if TYPE_CHECKING:  # the same names, for type checkers and editors
+    from gaitplan.model.methods import METHODS, make_pattern
+    from gaitplan.model.natural import Natural1Pattern, Natural2Pattern, NaturalZMPPattern
+    from gaitplan.model.params import BipedParams, FootParams, GaitParams, Limits, MotorParams
+    from gaitplan.model.pattern import GaitBatch, StepPattern, StepSamples
+    from gaitplan.model.proposed import FixedZMPPattern, ProposedPattern
+    from gaitplan.model.walk import Walk, walk
+    from gaitplan.robot.biped import Leg, Robot, load_paper_robot
+    from gaitplan.robot.urdf import paper_biped_urdf, write_urdf
+    from gaitplan.scoring.constraints import (
+        CONSTRAINT_NAMES,
+        DEFAULT_CONSTRAINTS,
+        Constraint,
+        ConstraintResult,
+    )
+    from gaitplan.scoring.energy import PowerCoefficients, power_coefficients
+    from gaitplan.scoring.problem import EvalResult, ModelOptions, Problem, Scores, evaluate
+    from gaitplan.search.optimizer import feasibility_map, optimize
+    from gaitplan.search.results import Bounds, FeasibilityMap, Optimum
+    from gaitplan.search.runner import FeasibilityMapJob, OptimizeJob, make_executor, run_jobs
 
 
 def __getattr__(name: str):
-    """Import the exports of ``_LAZY`` when first asked for (PEP 562)."""
-    if name in _LAZY:
-        import importlib
+    """Import an export of ``_EXPORTS`` when first asked for (PEP 562)."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'gaitplan' has no attribute {name!r}")
+    import importlib
 
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'gaitplan' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
 
 
 __all__ = [

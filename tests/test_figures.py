@@ -96,6 +96,21 @@ def test_fig5_has_a_labelled_colourbar_only_occurring_cuts_and_the_optimum_in_th
         _close(fig)
 
 
+def test_fig5_styles_given_are_the_legend_and_must_cover_every_constraint():
+    """Styles given to Fig. 5 (as the main job's plot process gets them) label its cuts; a
+    list that does not give one style per constraint of the map is refused, naming both."""
+    grid = _map()
+    styles = [(f"cut {k}", "#123456") for k in range(len(grid.ok))]
+    fig = feasibility_figure(grid, styles=styles)
+    try:
+        labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        assert labels == [f"cut {list(grid.ok).index('geometry')}"]
+    finally:
+        _close(fig)
+    with pytest.raises(ValueError, match=f"2 styles for the map's {len(grid.ok)} constraints"):
+        feasibility_figure(grid, styles=styles[:2])
+
+
 def test_the_viewer_legend_names_every_colour_the_scene_uses(tmp_path):
     """The standalone HTML shows a legend: for each scene object drawn in a colour, the legend
     has that colour with what it is; the terminal legend says the same."""

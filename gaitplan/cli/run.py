@@ -68,9 +68,22 @@ SWEEP_NICE = 10
 
 
 def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int:
-    """The main job as a program of its own (``python scripts/run_opt.py``)."""
-    parser = configure_run_parser(Parser(prog=prog, description=_RUN_DESCRIPTION))
-    return dispatch(parser, argv)
+    """The main job as a program of its own (``python scripts/run_opt.py``).
+
+    Its plot process is forked first (:func:`gaitplan.viz.drawing.start`), before the
+    parser's imports load numpy and Pinocchio: it imports matplotlib on the core this
+    process leaves idle while importing, instead of during the sweep. It is killed as soon
+    as the job turns out not to need it (``--no-plots``, one worker, ``--help``, an error).
+    """
+    from gaitplan.viz import drawing
+
+    plot_process = drawing.start()
+    try:
+        parser = configure_run_parser(Parser(prog=prog, description=_RUN_DESCRIPTION))
+        parser.set_defaults(plot_process=plot_process)
+        return dispatch(parser, argv)
+    finally:
+        plot_process.terminate()
 
 
 def _run_run(args: argparse.Namespace) -> int:
@@ -88,11 +101,16 @@ def _run_run(args: argparse.Namespace) -> int:
     )
     from gaitplan.search.runner import make_executor, stop_executor
 
+    workers = min(args.workers or (os.cpu_count() or 1), len(args.speeds) + 1)
+    # The plot process run_main started, where this job draws in one (plots, with workers).
+    plot_process = getattr(args, "plot_process", None)
+    if plot_process is not None and not (args.plots and workers > 1):
+        plot_process.terminate()
+        plot_process = None
     # An unusable output folder is refused here, before any work, leaving nothing behind.
     with signals_raise(), ResultFolder(args.out) as folder:
         problem = problem_from_args(args)
         bounds = bounds_from_args(args, problem)
-        workers = min(args.workers or (os.cpu_count() or 1), len(args.speeds) + 1)
         # The sweep's workers a few levels below the plot process, which then takes a core
         # whenever it has a figure to draw: the figures are not left to the sweep's end.
         nice = SWEEP_NICE if args.plots else 0
@@ -109,6 +127,7 @@ def _run_run(args: argparse.Namespace) -> int:
                 plots=args.plots,
                 folder=folder,
                 command=shlex.join(sys.argv),
+                plot_process=plot_process,
             )
             ok = True
         finally:

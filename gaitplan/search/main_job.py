@@ -29,12 +29,13 @@ from gaitplan.search.optimizer import Bounds, FeasibilityMap, Optimum, default_b
 from gaitplan.search.runner import (
     FeasibilityMapJob,
     OptimizeJob,
-    ProblemPool,
     run_jobs,
     stop_executor,
     warm_up,
 )
-from gaitplan.viz.plots import import_for_drawing, plot_feasibility, plot_sweep
+from gaitplan.viz import drawing
+from gaitplan.viz.plots import cut_styles
+from gaitplan.workers import WorkerPool
 
 #: Columns of the main job's table (CSV and JSON keys).
 TABLE_COLUMNS = (
@@ -189,6 +190,7 @@ def run_speed_sweep(
     plots: bool = True,
     folder: ResultFolder | None = None,
     command: str = "",
+    plot_process: WorkerPool | None = None,
 ) -> SweepOutput:
     """Optimise at each speed and write the table, trajectories and plots.
 
@@ -204,6 +206,9 @@ def run_speed_sweep(
         folder: An already opened result folder for ``out_dir`` (the CLI opens it
             before building the problem, to refuse a bad folder before any work).
         command: The command line, for the manifest.
+        plot_process: A plot process already started (:func:`gaitplan.viz.drawing.start`,
+            as ``scripts/run_opt.py`` does before its imports) to draw the plots in; the
+            caller shuts it down. By default one is started here (with an executor).
 
     Raises:
         ParameterError: an empty speed list, or two speeds with the same file label.
@@ -228,7 +233,7 @@ def run_speed_sweep(
         # The plots in a process of their own, forked now: it imports matplotlib on the
         # core this process leaves idle while it loads the kernel, draws Fig. 5 while the
         # sweep runs and Fig. 6 while this process writes the other files.
-        plotter = _Plotter() if plots and executor is not None else None
+        plotter = _Plotter(plot_process) if plots and executor is not None else None
         ok = False
         try:
             # Before the pool's workers fork: they inherit the loaded kernel and SciPy.
@@ -237,7 +242,7 @@ def run_speed_sweep(
             _write_outputs(folder, problem, bounds, grid, optima, plots, plotter)
             ok = True
         finally:
-            if plotter is not None:
+            if plotter is not None and plot_process is None:
                 stop_executor(plotter.pool, interrupted=not ok)
         files = folder.commit(command)
     return SweepOutput(optima=optima, out_dir=folder.out, files=files)
@@ -286,28 +291,27 @@ def _box_centre(bounds: Bounds) -> tuple[float, float]:
     return (sum(bounds.step_length) / 2, sum(bounds.com_height) / 2)
 
 
-def _plot(kind: str, path: Path, *args) -> None:
-    (plot_feasibility if kind == "fig5" else plot_sweep)(*args[:1], path, *args[1:])
-
-
 def _bare(optimum: Optimum | None) -> Optimum | None:
     """The optimum without its trajectories and map (what a plot needs, cheap to send)."""
     return None if optimum is None else replace(optimum, result=None, grid=None)
 
 
 class _Plotter:
-    """A one-process pool that draws the main job's plots (it ends with this process)."""
+    """Draws the main job's plots in a process of their own (``pool``, else one started
+    here: :func:`gaitplan.viz.drawing.start`)."""
 
-    def __init__(self):
-        self.pool = ProblemPool(1)
-        self.pool.submit(import_for_drawing)  # forks the process now
+    def __init__(self, pool: WorkerPool | None = None):
+        self.pool = drawing.start() if pool is None else pool
         self.fig5: Future | None = None
         #: Fig. 6 drawn ahead: (its future, the positions of the speeds it took as infeasible).
         self.fig6_ahead: tuple[Future, list[int]] | None = None
 
     def draw_fig5(self, folder: ResultFolder, grid: FeasibilityMap, optimum: Optimum | None):
+        # The map without its constraints, their styles made here: the plot process then
+        # unpickles it without importing the scoring pipeline.
+        bare, styles = replace(grid, constraints=()), cut_styles(grid)
         path = folder.staging / FIG5
-        self.fig5 = self.pool.submit(_plot, "fig5", path, grid, _bare(optimum))
+        self.fig5 = self.pool.submit(drawing.draw, "fig5", path, bare, _bare(optimum), styles)
 
     def draw_fig6_ahead(
         self, folder: ResultFolder, speeds: Sequence[float], back: dict[int, Optimum]
@@ -325,7 +329,7 @@ class _Plotter:
             return
         optima = [back.get(i) or _infeasible(speeds[i]) for i in range(len(speeds))]
         path = folder.staging / FIG6
-        future = self.pool.submit(_plot, "fig6", path, [_bare(o) for o in optima])
+        future = self.pool.submit(drawing.draw, "fig6", path, [_bare(o) for o in optima])
         self.fig6_ahead = (future, pending)
 
     def draw_fig6(self, folder: ResultFolder, optima: Sequence[Optimum]) -> Future:
@@ -336,7 +340,7 @@ class _Plotter:
             if all(_no_gait(optima[i]) for i in guessed):
                 return future
         path = folder.staging / FIG6
-        return self.pool.submit(_plot, "fig6", path, [_bare(o) for o in optima])
+        return self.pool.submit(drawing.draw, "fig6", path, [_bare(o) for o in optima])
 
 
 def _no_gait(optimum: Optimum) -> bool:
@@ -381,8 +385,8 @@ def _write_outputs(
         return
     map_opt = next((o for o in optima if math.isclose(o.speed, MAP_SPEED)), None)
     if plotter is None:
-        staged_write(folder, FIG6, lambda: _plot("fig6", stage / FIG6, optima))
-        staged_write(folder, FIG5, lambda: _plot("fig5", stage / FIG5, grid, map_opt))
+        staged_write(folder, FIG6, lambda: drawing.draw("fig6", stage / FIG6, optima))
+        staged_write(folder, FIG5, lambda: drawing.draw("fig5", stage / FIG5, grid, map_opt))
         return
     if plotter.fig5 is None:  # the map's speed never came back (not swept)
         plotter.draw_fig5(folder, grid, map_opt)

@@ -40,15 +40,11 @@ after the jobs not yet started are cancelled.
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import hashlib
 import itertools
 import math
 import os
 import pickle
-import signal
-import sys
 import threading
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
@@ -56,7 +52,6 @@ from concurrent.futures import (
     FIRST_COMPLETED,
     Executor,
     Future,
-    ProcessPoolExecutor,
     ThreadPoolExecutor,
     wait,
 )
@@ -68,6 +63,7 @@ import numpy as np
 from gaitplan.exceptions import ParameterError
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import Bounds, FeasibilityMap, Optimum, feasibility_map, optimize
+from gaitplan.workers import WorkerPool
 
 #: Executor kinds that :func:`make_executor` makes.
 EXECUTOR_KINDS = ("processes", "threads", "none")
@@ -210,36 +206,6 @@ def install_problems(payloads: Mapping[str, bytes]) -> None:
             _installed[digest] = pickle.loads(data)
 
 
-_PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent(parent_pid: int) -> None:
-    """End this process when ``parent_pid`` ends: PR_SET_PDEATHSIG and a watchdog thread."""
-    if sys.platform.startswith("linux"):
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    if os.getppid() != parent_pid:  # the parent died before prctl took effect
-        os._exit(1)
-
-    def watch() -> None:
-        while True:
-            threading.Event().wait(0.5)
-            if os.getppid() != parent_pid:
-                os._exit(1)
-
-    threading.Thread(target=watch, name="gaitplan-parent-watchdog", daemon=True).start()
-
-
-def _worker_init(parent_pid: int, payloads: Mapping[str, bytes], nice: int = 0) -> None:
-    """Initializer of :class:`ProblemPool` workers."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not a handler inherited through fork
-    _die_with_parent(parent_pid)
-    if nice and hasattr(os, "nice"):
-        os.nice(nice)
-    install_problems(payloads)
-
-
 def _run_installed(digest: str, job: Job) -> Any:
     return job.run(_registered(digest, None))
 
@@ -255,36 +221,22 @@ def _run_chunk(payloads: Mapping[str, bytes], items: Sequence[tuple[str, Job]]) 
 # ----------------------------------------------------------------- executors
 
 
-class ProblemPool(ProcessPoolExecutor):
+class ProblemPool(WorkerPool):
     """A process pool whose workers hold the given problems from their start.
 
     Each worker unpickles every problem once, in its initializer, and ends with
-    the parent (see the module docstring). :meth:`terminate` kills the workers
-    at once (Ctrl-C, an error) instead of waiting for their running jobs. ``nice``
-    lowers the workers' scheduling priority by that much (where the platform has
-    ``os.nice``), so that another process of the job (the main job's plots) runs first
-    when they share the cores.
+    the parent (see the module docstring; :class:`~gaitplan.workers.WorkerPool`).
+    :meth:`terminate` kills the workers at once (Ctrl-C, an error) instead of waiting
+    for their running jobs. ``nice`` lowers the workers' scheduling priority by that
+    much (where the platform has ``os.nice``), so that another process of the job (the
+    main job's plots) runs first when they share the cores.
     """
 
     def __init__(self, max_workers: int, problems: Iterable[Problem] = (), nice: int = 0):
         payloads = dict(_pickled(p) for p in problems)
         #: SHA-256 digests of the problems every worker holds.
         self.installed = frozenset(payloads)
-        super().__init__(
-            max_workers=max_workers,
-            initializer=_worker_init,
-            initargs=(os.getpid(), payloads, int(nice)),
-        )
-
-    def terminate(self) -> None:
-        """Kill the workers and shut the pool down without waiting for running jobs."""
-        processes = list((getattr(self, "_processes", None) or {}).values())
-        self.shutdown(wait=False, cancel_futures=True)
-        for proc in processes:
-            if proc.is_alive():
-                proc.kill()
-        for proc in processes:
-            proc.join(timeout=5)
+        super().__init__(max_workers, nice=nice, initializer=install_problems, initargs=(payloads,))
 
 
 def make_executor(
@@ -321,12 +273,12 @@ def make_executor(
 def stop_executor(executor: Executor | None, interrupted: bool = False) -> None:
     """Shut ``executor`` down; after an interruption or error, without waiting for running jobs.
 
-    A :class:`ProblemPool` then kills its workers; other executors cancel the
-    jobs not yet started.
+    A :class:`~gaitplan.workers.WorkerPool` (a :class:`ProblemPool`, the plot process)
+    then kills its workers; other executors cancel the jobs not yet started.
     """
     if executor is None:
         return
-    if interrupted and isinstance(executor, ProblemPool):
+    if interrupted and isinstance(executor, WorkerPool):
         executor.terminate()
     else:
         executor.shutdown(wait=not interrupted, cancel_futures=True)

@@ -9,11 +9,12 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, LIMIT_CONSTRAINTS, Constraint
-from gaitplan.search.optimizer import FeasibilityMap, Optimum
+if TYPE_CHECKING:
+    from gaitplan.search.results import FeasibilityMap, Optimum
 
 #: Colours of the constraints that set none, by their position in the map.
 _PALETTE = ("#b2abd2", "#a6dba0", "#fdb863", "#e7d4e8", "#fb9a99", "#ffff99", "#80cdc1", "#bf812d")
@@ -26,7 +27,9 @@ def cut_styles(grid: FeasibilityMap) -> list[tuple[str, str]]:
     palette colour by position. A map without its constraints (rebuilt from its data)
     takes the symbols and colours of the default constraints of the same names.
     """
-    known: dict[str, Constraint] = {c.name: c for c in DEFAULT_CONSTRAINTS}
+    from gaitplan.scoring.constraints import DEFAULT_CONSTRAINTS, LIMIT_CONSTRAINTS
+
+    known = {c.name: c for c in DEFAULT_CONSTRAINTS}
     known.update({name: cls() for name, cls in LIMIT_CONSTRAINTS.items()})
     known.update({c.name: c for c in grid.constraints})
     found = [known.get(name) for name in grid.ok]
@@ -152,10 +155,11 @@ def plot_feasibility(
     optimum: Optimum | None = None,
     slices: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
     title: str = "",
+    styles: Sequence[tuple[str, str]] | None = None,
 ) -> Path:
     """Write :func:`feasibility_figure` to the PNG ``path`` (Fig. 5)."""
     plt = _pyplot()
-    fig = feasibility_figure(grid, optimum, slices, title)
+    fig = feasibility_figure(grid, optimum, slices, title, styles)
     out = _save(fig, path)
     plt.close(fig)
     return out
@@ -166,6 +170,7 @@ def feasibility_figure(
     optimum: Optimum | None = None,
     slices: dict[str, tuple[np.ndarray, np.ndarray]] | None = None,
     title: str = "",
+    styles: Sequence[tuple[str, str]] | None = None,
 ):
     """Feasible region over (S, z_c) coloured by the constraint that cuts it off (Fig. 5).
 
@@ -178,6 +183,9 @@ def feasibility_figure(
         slices: Optional {"S": (S values, MSR), "z_c": (z values, MSR)}: MSR along S at
             the optimal z_c and along z_c at the optimal S (Fig. 5 b, c).
         title: Figure title.
+        styles: (legend label, colour) of each constraint of ``grid.ok``, in its order
+            (default :func:`cut_styles`; given, the map's constraints are not read, so a
+            process that only draws need not import them).
     """
     from matplotlib.colors import ListedColormap
     from matplotlib.lines import Line2D
@@ -191,7 +199,9 @@ def feasibility_figure(
     cut_codes = grid.cut_by()
     cut = cut_codes.astype(float)
     cut[cut < 0] = np.nan
-    styles = cut_styles(grid)
+    styles = cut_styles(grid) if styles is None else list(styles)
+    if len(styles) != len(grid.ok):
+        raise ValueError(f"{len(styles)} styles for the map's {len(grid.ok)} constraints")
     cmap = ListedColormap([colour for _, colour in styles])
     extent = (S[0], S[-1], Z[0], Z[-1])
     ax.imshow(

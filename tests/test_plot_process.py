@@ -1,0 +1,125 @@
+"""The main job's plot process and the light imports that let it start first."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+_LIGHT = """
+import sys
+import gaitplan, gaitplan.cli.run, gaitplan.viz.drawing, gaitplan.workers
+light = not any(m in sys.modules for m in ("numpy", "pinocchio", "scipy"))
+import gaitplan.search.results, gaitplan.viz.plots
+lean = not any(m in sys.modules for m in ("pinocchio", "scipy", "gaitplan.scoring.problem"))
+from gaitplan.scoring.problem import Problem
+same = gaitplan.Problem is Problem
+resolved = all(getattr(gaitplan, name) is not None for name in gaitplan.__all__)
+listed = set(gaitplan.__all__) <= set(dir(gaitplan))
+try:
+    gaitplan.no_such_name
+    unknown = False
+except AttributeError as exc:
+    unknown = "no_such_name" in str(exc)
+print(light, lean, same, resolved, listed, unknown)
+"""
+
+
+def test_gaitplan_imports_its_exports_on_first_use():
+    """``import gaitplan`` and the command line's modules load neither numpy nor Pinocchio
+    (the main job forks its plot process before they do); the results and the plotting need
+    no scoring pipeline; every export resolves, to the object of its own module, and is
+    listed by dir(); an unknown name is an AttributeError that names it."""
+    out = subprocess.run([sys.executable, "-c", _LIGHT], capture_output=True, text=True,
+                         check=True, timeout=120).stdout.split()  # fmt: skip
+    assert out == ["True"] * 6
+
+
+_DRAW = """
+import sys
+
+def heavy_modules():  # run in the plot process
+    prefixes = ("pinocchio", "scipy", "numba", "gaitplan.scoring", "gaitplan.robot",
+                "gaitplan.model", "gaitplan.search.optimizer", "gaitplan.search.main_job")
+    return sorted(m for m in sys.modules if m.startswith(prefixes))
+
+from gaitplan.viz import drawing
+pool = drawing.start()  # forked before this process loads anything heavy
+
+from dataclasses import replace
+from pathlib import Path
+from gaitplan import Problem, optimize
+from gaitplan.search.main_job import _bare
+from gaitplan.viz.plots import cut_styles, plot_feasibility, plot_sweep
+
+out = Path(sys.argv[1])
+optimum = optimize(Problem(), 0.4, grid_shape=(10, 8))
+grid = optimum.grid
+assert grid.constraints
+# As the main job sends them: the map without its constraints, their styles made here.
+pool.submit(drawing.draw, "fig5", out / "fig5_process.png", replace(grid, constraints=()),
+            _bare(optimum), cut_styles(grid)).result()
+pool.submit(drawing.draw, "fig6", out / "fig6_process.png", [_bare(optimum)]).result()
+print(" ".join(pool.submit(heavy_modules).result()) or "none")
+plot_feasibility(grid, out / "fig5_here.png", optimum)
+plot_sweep([optimum], out / "fig6_here.png")
+pool.shutdown()
+"""
+
+
+def test_the_plot_process_draws_the_figures_without_the_scoring_pipeline(tmp_path):
+    """The plot process, started before its parent imports the scoring pipeline, draws Figs. 5
+    and 6 from what the main job sends it without importing that pipeline (nor Pinocchio,
+    SciPy or numba), and they are the same to the pixel as the figures drawn from the full
+    map (its constraints' own styles) in the parent."""
+    from matplotlib.image import imread
+
+    out = subprocess.run([sys.executable, "-c", _DRAW, str(tmp_path)], capture_output=True,
+                         text=True, timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["none"]
+    for fig in ("fig5", "fig6"):
+        drawn, here = (imread(tmp_path / f"{fig}_{where}.png") for where in ("process", "here"))
+        assert drawn.shape == here.shape and (drawn == here).all(), fig
+
+
+@pytest.mark.parametrize("argv", [["--no-plots"], ["--workers", "1"]])
+def test_run_main_ends_the_plot_process_a_run_does_not_draw_in(capsys, tmp_path, argv):
+    """run_main forks its plot process first; a run that draws in none (no plots, or one
+    worker: no pool) kills it before the sweep, and none outlives the run."""
+    import multiprocessing
+
+    from gaitplan.cli.run import run_main
+    from gaitplan.search import main_job
+
+    seen = []
+    original = main_job.run_speed_sweep
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs.get("plot_process"))
+        seen.append(len(multiprocessing.active_children()))
+        return original(*args, **kwargs)
+
+    main_job.run_speed_sweep = spy
+    try:
+        code = run_main(["--speeds", "0.4", "--out", str(tmp_path / "r"), "--quiet",
+                         "--model", "paper", *argv])  # fmt: skip
+    finally:
+        main_job.run_speed_sweep = original
+    assert code == 0, capsys.readouterr().err
+    assert seen[0] is None
+    if argv == ["--workers", "1"]:
+        assert seen[1] == 0  # nothing else forked: the plot process is already gone
+    assert multiprocessing.active_children() == []
+
+
+def test_run_main_help_leaves_no_plot_process(capsys):
+    import multiprocessing
+
+    from gaitplan.cli.run import run_main
+
+    with pytest.raises(SystemExit) as exc:
+        run_main(["--help"])
+    assert exc.value.code == 0 and "--speeds" in capsys.readouterr().out
+    assert multiprocessing.active_children() == []
