@@ -65,6 +65,31 @@ def test_an_interior_minimum_is_marked_at_its_speed():
         _close(fig)
 
 
+@pytest.mark.parametrize("ticks", [0, 3, 12])
+def test_fig6_in_a_frame_made_ahead_is_the_same_figure(tmp_path, falling, ticks):
+    """Fig. 6 drawn in a frame made before the data (the main job's plot process makes it
+    while it waits for the sweep, its ticks made too: fewer, as many or more than a panel
+    shows) is the same to the pixel as Fig. 6 drawn at once; the frame is then used up."""
+    from matplotlib.image import imread
+
+    from gaitplan.viz import drawing
+    from gaitplan.viz.plots import plot_sweep
+
+    optima = [*falling[:7], _optimum(0.8, 0.5, s=0.3, z=0.7), *falling[8:]]  # not constant
+    plot_sweep(optima, tmp_path / "at_once.png")
+    drawing.make_fig6_frame()
+    drawing.make_fig6_frame()  # one frame at most
+    assert len(drawing._FIG6_FRAMES) == 1
+    if ticks != drawing._FRAME_TICKS:
+        from gaitplan.viz.plots import sweep_frame
+
+        drawing._FIG6_FRAMES[0] = sweep_frame(ticks=ticks)
+    drawing.draw("fig6", tmp_path / "ahead.png", optima)
+    assert drawing._FIG6_FRAMES == []
+    at_once, ahead = imread(tmp_path / "at_once.png"), imread(tmp_path / "ahead.png")
+    assert at_once.shape == ahead.shape and (at_once == ahead).all()
+
+
 def _map() -> FeasibilityMap:
     """A 20 x 15 map: feasible below a diagonal, cut by geometry above it; zmp, friction and
     yaw never cut. MSR = S + z_c (any smooth function will do)."""

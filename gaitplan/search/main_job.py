@@ -312,6 +312,8 @@ class _Plotter:
         bare, styles = replace(grid, constraints=()), cut_styles(grid)
         path = folder.staging / FIG5
         self.fig5 = self.pool.submit(drawing.draw, "fig5", path, bare, _bare(optimum), styles)
+        # Then Fig. 6's frame, while the plot process would wait for the sweep.
+        self.pool.submit(drawing.make_fig6_frame)
 
     def draw_fig6_ahead(
         self, folder: ResultFolder, speeds: Sequence[float], back: dict[int, Optimum]

@@ -30,14 +30,32 @@ def _prepare() -> None:
     import_for_drawing()
 
 
+#: In the plot process: Fig. 6's frame made ahead (:func:`make_fig6_frame`), at most one.
+_FIG6_FRAMES: list = []
+
+#: Ticks made ahead on each axis of that frame (more than a panel of Fig. 6 shows).
+_FRAME_TICKS = 12
+
+
+def make_fig6_frame() -> None:
+    """Make Fig. 6 without its data (:func:`gaitplan.viz.plots.sweep_frame`, its ticks made)
+    for the next :func:`draw` of Fig. 6: the plot process does it while it waits for the
+    sweep, so that the figure, when the last speed is back, costs only its drawing."""
+    from gaitplan.viz.plots import sweep_frame
+
+    if not _FIG6_FRAMES:
+        _FIG6_FRAMES.append(sweep_frame(ticks=_FRAME_TICKS))
+
+
 def draw(kind: str, path: Path, data, optimum=None, styles=None) -> None:
     """Fig. 5 (``kind`` "fig5") of the map ``data``, with ``optimum`` and the cuts' ``styles``
     (:func:`gaitplan.viz.plots.plot_feasibility`), or Fig. 6 of the optima ``data``
-    (:func:`gaitplan.viz.plots.plot_sweep`), to the PNG ``path``. What the plot process
-    runs: defined here, so that unpickling it imports no more than this module."""
+    (:func:`gaitplan.viz.plots.plot_sweep`, in the frame made ahead if there is one), to the
+    PNG ``path``. What the plot process runs: defined here, so that unpickling it imports
+    no more than this module."""
     from gaitplan.viz.plots import plot_feasibility, plot_sweep
 
     if kind == "fig5":
         plot_feasibility(data, path, optimum, styles=styles)
     else:
-        plot_sweep(data, path)
+        plot_sweep(data, path, frame=_FIG6_FRAMES.pop() if _FIG6_FRAMES else None)

@@ -87,10 +87,13 @@ def _save(fig, path: str | os.PathLike[str]) -> Path:
     return path
 
 
-def plot_sweep(optima: Sequence[Optimum], path: str | os.PathLike[str], title: str = "") -> Path:
-    """Minimum MSR, optimal S and optimal z_c against V (Fig. 6)."""
+def plot_sweep(
+    optima: Sequence[Optimum], path: str | os.PathLike[str], title: str = "", frame=None
+) -> Path:
+    """Minimum MSR, optimal S and optimal z_c against V (Fig. 6); ``frame`` as for
+    :func:`sweep_figure`."""
     plt = _pyplot()
-    fig = sweep_figure(optima, title)
+    fig = sweep_figure(optima, title, frame)
     out = _save(fig, path)
     plt.close(fig)
     return out
@@ -100,31 +103,51 @@ def plot_sweep(optima: Sequence[Optimum], path: str | os.PathLike[str], title: s
 _CONSTANT = 1e-6
 
 
-def sweep_figure(optima: Sequence[Optimum], title: str = ""):
+#: Fig. 6's panels: the y label and the unit of each.
+_SWEEP_PANELS = (("min MSR J* [-]", ""), ("optimal S* [m]", " m"), ("optimal z_c* [m]", " m"))
+
+
+def sweep_frame(title: str = "", ticks: int = 0):
+    """Fig. 6 without its data: (the figure, its three axes), for :func:`sweep_figure`.
+
+    ``ticks`` makes that many ticks on each axis now (matplotlib makes them at the first
+    draw otherwise; a draw uses as many as it needs of those it has, and copies new ones
+    from the first, so the figure is the same): the main job's plot process makes the
+    frame while it waits for the sweep's last speed, which Fig. 6 then no longer waits on.
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, figsize=(6, 8), sharex=True)
+    for ax, (label, _unit) in zip(axes, _SWEEP_PANELS, strict=True):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.ticklabel_format(axis="y", useOffset=False)
+        if ticks:
+            ax.xaxis.get_major_ticks(ticks)
+            ax.yaxis.get_major_ticks(ticks)
+    axes[-1].set_xlabel("mean forward speed V [m/s]")
+    fig.suptitle(title or "Optimal gait against speed (cf. paper Fig. 6)")
+    # Fixed margins: a layout engine (tight_layout) draws the figure once more to measure
+    # its texts, which costs about as much as the save; the labels here are all short.
+    fig.subplots_adjust(left=0.14, right=0.97, bottom=0.07, top=0.94, hspace=0.12)
+    return fig, axes
+
+
+def sweep_figure(optima: Sequence[Optimum], title: str = "", frame=None):
     """The figure of :func:`plot_sweep` (a matplotlib Figure; close it when done).
 
     Every panel's y axis starts at zero (the three quantities are positive), so a
     constant reads as a flat line, and a constant curve is labelled as one. The
     lowest MSR is starred; when it lies at an end of the speed range the legend
-    says so, since the range does not show a minimum there.
+    says so, since the range does not show a minimum there. ``frame``: a
+    :func:`sweep_frame` to draw in (its title then stands), else one made here.
     """
-    plt = _pyplot()
+    fig, axes = sweep_frame(title) if frame is None else frame
     v = np.array([o.speed for o in optima])
     msr = np.array([o.msr for o in optima])
     s = np.array([o.step_length for o in optima])
     z = np.array([o.com_height for o in optima])
-    fig, axes = plt.subplots(3, 1, figsize=(6, 8), sharex=True)
-    for ax, y, label, unit in zip(
-        axes,
-        (msr, s, z),
-        ("min MSR J* [-]", "optimal S* [m]", "optimal z_c* [m]"),
-        ("", " m", " m"),
-        strict=True,
-    ):
+    for ax, y, (_label, unit) in zip(axes, (msr, s, z), _SWEEP_PANELS, strict=True):
         ax.plot(v, y, "o-", ms=4)
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-        ax.ticklabel_format(axis="y", useOffset=False)
         if np.isfinite(y).any():
             lo, hi = np.nanmin(y), np.nanmax(y)
             ax.set_ylim(min(0.0, lo * 1.1), max(hi * 1.15, 1e-9))
@@ -141,11 +164,6 @@ def sweep_figure(optima: Sequence[Optimum], title: str = ""):
             label = f"lowest at V = {v[i]:.2f} m/s"
         axes[0].plot(v[i], msr[i], "r*", ms=12, label=label, clip_on=False, zorder=5)
         axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel("mean forward speed V [m/s]")
-    fig.suptitle(title or "Optimal gait against speed (cf. paper Fig. 6)")
-    # Fixed margins: a layout engine (tight_layout) draws the figure once more to measure
-    # its texts, which costs about as much as the save; the labels here are all short.
-    fig.subplots_adjust(left=0.14, right=0.97, bottom=0.07, top=0.94, hspace=0.12)
     return fig
 
 
