@@ -74,9 +74,15 @@ class WorkerPool(ProcessPoolExecutor):
     def terminate(self) -> None:
         """Kill the workers and shut the pool down without waiting for running jobs."""
         processes = list((getattr(self, "_processes", None) or {}).values())
+        # The pool's manager thread reaps the workers too, and a worker it reaps stays
+        # listed as a child (multiprocessing.active_children()) until it has joined them:
+        # wait for it (shutdown forgets it).
+        manager = getattr(self, "_executor_manager_thread", None)
         self.shutdown(wait=False, cancel_futures=True)
         for proc in processes:
             if proc.is_alive():
                 proc.kill()
         for proc in processes:
             proc.join(timeout=5)
+        if manager is not None:
+            manager.join(timeout=5)

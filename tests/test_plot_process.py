@@ -119,7 +119,57 @@ def test_run_main_help_leaves_no_plot_process(capsys):
 
     from gaitplan.cli.run import run_main
 
-    with pytest.raises(SystemExit) as exc:
-        run_main(["--help"])
-    assert exc.value.code == 0 and "--speeds" in capsys.readouterr().out
-    assert multiprocessing.active_children() == []
+    for _ in range(10):
+        with pytest.raises(SystemExit) as exc:
+            run_main(["--help"])
+        assert exc.value.code == 0 and "--speeds" in capsys.readouterr().out
+        assert multiprocessing.active_children() == []
+
+
+def test_a_terminated_pool_leaves_no_child_listed():
+    """terminate() kills a busy worker and returns once it is reaped and no longer listed
+    as a child, by its own join or by the pool's manager thread, which reaps it too (a race
+    that left it listed about one time in thirty)."""
+    import multiprocessing
+    import time
+
+    from gaitplan.workers import WorkerPool
+
+    for _ in range(60):
+        pool = WorkerPool(1)
+        pool.submit(time.sleep, 10)
+        pool.terminate()
+        assert multiprocessing.active_children() == []
+
+
+_BLAS = """
+import os, sys
+from gaitplan.cli.run import run_main
+try:
+    run_main(["--speeds", "-1"])  # refused by the parser: the job's set-up only
+except SystemExit as exc:
+    code = exc.code
+from threadpoolctl import threadpool_info
+threads = sorted({p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"})
+print(code, os.environ.get("OPENBLAS_NUM_THREADS"), threads)
+"""
+
+
+@pytest.mark.parametrize("user", [None, "OMP_NUM_THREADS"])
+def test_the_main_job_runs_blas_on_one_thread_unless_told_otherwise(user):
+    """The main job (numpy not yet imported) runs BLAS on one thread a process, where the
+    user sets no BLAS thread count; one the user sets is left alone."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS",
+           "MKL_NUM_THREADS", "OMP_NUM_THREADS")}  # fmt: skip
+    if user:
+        env[user] = "2"
+    out = subprocess.run([sys.executable, "-c", _BLAS], capture_output=True, text=True,
+                         env=env, timeout=120)  # fmt: skip
+    code, variable, threads = out.stdout.strip().split(maxsplit=2)
+    assert code == "2", out.stderr
+    if user:
+        assert variable == "None" and threads == "[2]"
+    else:
+        assert variable == "1" and threads == "[1]"

@@ -66,6 +66,10 @@ def configure_run_parser(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
 #: How much lower the main job's sweep workers run than its plot process (os.nice).
 SWEEP_NICE = 10
 
+#: The variables that set BLAS's threads; where none is set, the main job sets the first
+#: two to 1 (:func:`run_main`).
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
+
 
 def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int:
     """The main job as a program of its own (``python scripts/run_opt.py``).
@@ -74,9 +78,19 @@ def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int
     parser's imports load numpy and Pinocchio: it imports matplotlib on the core this
     process leaves idle while importing, instead of during the sweep. It is killed as soon
     as the job turns out not to need it (``--no-plots``, one worker, ``--help``, an error).
+
+    Where numpy is not imported yet and no variable of :data:`BLAS_THREAD_VARIABLES` is
+    set, BLAS runs on one thread in each of the job's processes: their arrays are small
+    and the processes one a core, so a BLAS thread pool only spins (about 0.2 s of CPU of
+    the main process's imports here), on the cores the other processes need.
     """
+    import sys
+
     from gaitplan.viz import drawing
 
+    if "numpy" not in sys.modules and not any(v in os.environ for v in BLAS_THREAD_VARIABLES):
+        for name in BLAS_THREAD_VARIABLES[:2]:
+            os.environ[name] = "1"
     plot_process = drawing.start()
     try:
         parser = configure_run_parser(Parser(prog=prog, description=_RUN_DESCRIPTION))
