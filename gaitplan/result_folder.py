@@ -132,16 +132,38 @@ def is_run_folder(path: Path) -> bool:
     return path.is_dir() and any((path / n).is_file() for n in (MANIFEST, *_LEGACY_MARKERS))
 
 
-def file_digests(folder: Path) -> dict[str, str]:
-    """``{relative path: SHA-256}`` of every file under ``folder`` but the manifest."""
+def file_digests(
+    folder: Path, known: dict[str, tuple[int, int, int, str]] | None = None
+) -> dict[str, str]:
+    """``{relative path: SHA-256}`` of every file under ``folder`` but the manifest.
+
+    ``known``: ``{relative path: (inode, size, mtime_ns, SHA-256)}`` of files digested
+    before (:meth:`ResultFolder.digest_staged`), whose digest is kept where the file is
+    still that inode, of that size and modification time (a file put in place by a rename,
+    as gaitplan writes what may be written again, is a new inode); it is updated with
+    every file digested here.
+    """
     out = {}
     for f in sorted(folder.rglob("*")):
-        if f.is_file() and f.relative_to(folder).as_posix() != MANIFEST:
+        rel = f.relative_to(folder).as_posix()
+        if not f.is_file() or rel == MANIFEST:
+            continue
+        try:
+            st = f.stat()
+            key = (st.st_ino, st.st_size, st.st_mtime_ns)
+            seen = None if known is None else known.get(rel)
+            if seen is not None and seen[:3] == key:
+                out[rel] = seen[3]
+                continue
             h = hashlib.sha256()
             with open(f, "rb") as fh:
                 for block in iter(lambda fh=fh: fh.read(1 << 20), b""):
                     h.update(block)
-            out[f.relative_to(folder).as_posix()] = h.hexdigest()
+        except FileNotFoundError:  # renamed meanwhile (a temporary file put in place)
+            continue
+        out[rel] = h.hexdigest()
+        if known is not None:
+            known[rel] = (*key, out[rel])
     return out
 
 
@@ -206,6 +228,7 @@ class ResultFolder:
         self.layout = self._check()
         self._committed = False
         self._switched = False
+        self._digests: dict[str, tuple[int, int, int, str]] = {}  # by digest_staged()
         if self.layout == "pointer":
             home, prefix = self.out / RUNS, f"{os.getpid()}-"
         else:
@@ -292,6 +315,16 @@ class ResultFolder:
         if not self._switched:
             shutil.rmtree(self.staging, ignore_errors=True)
 
+    def digest_staged(self) -> None:
+        """Take the SHA-256 of the files staged so far now, for the manifest; :meth:`commit`
+        then digests only the files written or changed after. (The main job does it while
+        its plot process draws Fig. 6, which ends the run: 4 MB of trajectories take about
+        25 ms to digest here.)"""
+        try:
+            file_digests(self.staging, self._digests)
+        except OSError as exc:
+            raise ResultFileError(self.out, f"cannot read the run ({exc.strerror})") from None
+
     def commit(self, command: str = "") -> list[Path]:
         """Write the manifest, put the run in place as ``OUT``, delete the previous run.
 
@@ -306,7 +339,7 @@ class ResultFolder:
                 place (the previous run is then untouched).
         """
         try:
-            digests = file_digests(self.staging)
+            digests = file_digests(self.staging, self._digests)
             manifest = {
                 "format": MANIFEST_FORMAT,
                 "run_id": self.run_id,

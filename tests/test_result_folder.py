@@ -323,3 +323,35 @@ def test_a_full_disk_is_one_line_and_leaves_nothing(tmpfs):
     assert p.returncode == 2 and len(lines) == 1, p.stderr
     assert "Traceback" not in p.stderr and str(out) in lines[0] and "cannot write" in lines[0]
     assert list(tmpfs.iterdir()) == []
+
+
+def test_digests_taken_early_are_taken_again_for_a_file_changed_after(tmp_path):
+    """Files digested before the commit (the main job does it while Fig. 6 is drawn) keep
+    their digest only while unchanged: a file rewritten after (longer; or in place with its
+    size, a later mtime; or replaced by a rename, its size and mtime kept), or written after,
+    is digested at the commit; the manifest holds every file's SHA-256 of its final bytes."""
+    import hashlib
+    import os
+
+    out = tmp_path / "run"
+    with ResultFolder(out) as folder:
+        stage = folder.staging
+        (stage / "kept.txt").write_text("kept")
+        (stage / "rewritten.txt").write_text("first")
+        (stage / "same_size.txt").write_text("aaaa")
+        (stage / "renamed.txt").write_text("cccc")
+        folder.digest_staged()
+        (stage / "rewritten.txt").write_text("second, longer")
+        st = (stage / "same_size.txt").stat()
+        (stage / "same_size.txt").write_text("bbbb")  # same size, later mtime
+        os.utime(stage / "same_size.txt", ns=(st.st_atime_ns, st.st_mtime_ns + 1000))
+        st = (stage / "renamed.txt").stat()
+        (stage / "new.tmp").write_text("dddd")
+        os.utime(stage / "new.tmp", ns=(st.st_atime_ns, st.st_mtime_ns))
+        os.replace(stage / "new.tmp", stage / "renamed.txt")
+        (stage / "late.txt").write_text("late")
+        folder.commit()
+    files = read_manifest(out)["files"]
+    assert set(files) == {"kept.txt", "rewritten.txt", "same_size.txt", "renamed.txt", "late.txt"}
+    for rel, digest in files.items():
+        assert digest == hashlib.sha256((out / rel).read_bytes()).hexdigest(), rel

@@ -392,6 +392,7 @@ def _write_outputs(
         return
     if plotter.fig5 is None:  # the map's speed never came back (not swept)
         plotter.draw_fig5(folder, grid, map_opt)
+    folder.digest_staged()  # while the plot process draws
     staged_write(folder, FIG6, fig6.result)
     staged_write(folder, FIG5, plotter.fig5.result)
 
