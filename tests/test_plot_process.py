@@ -173,3 +173,28 @@ def test_the_main_job_runs_blas_on_one_thread_unless_told_otherwise(user):
         assert variable == "None" and threads == "[2]"
     else:
         assert variable == "1" and threads == "[1]"
+
+
+def test_a_main_job_that_can_fork_no_plot_process_draws_its_plots_itself(capsys, tmp_path):
+    """Where no plot process can be had (fork refused, EAGAIN), the main job still runs, and
+    draws both figures in its own process after the sweep (whole PNGs, in the manifest)."""
+    import json
+
+    from gaitplan.cli.run import run_main
+    from gaitplan.viz import drawing
+
+    def refused():
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    original = drawing.start
+    drawing.start = refused
+    try:
+        code = run_main(["--speeds", "0.4", "--out", str(tmp_path / "r"), "--quiet",
+                         "--model", "paper", "--workers", "2"])  # fmt: skip
+    finally:
+        drawing.start = original
+    assert code == 0, capsys.readouterr().err
+    files = json.loads((tmp_path / "r" / "manifest.json").read_text())["files"]
+    for name in ("fig5_feasibility_V0.40.png", "fig6_optimum_vs_speed.png"):
+        data = (tmp_path / "r" / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and name in files

@@ -91,13 +91,17 @@ def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int
     if "numpy" not in sys.modules and not any(v in os.environ for v in BLAS_THREAD_VARIABLES):
         for name in BLAS_THREAD_VARIABLES[:2]:
             os.environ[name] = "1"
-    plot_process = drawing.start()
+    try:
+        plot_process = drawing.start()
+    except OSError:  # no process to be had now (EAGAIN): the sweep starts one if it can
+        plot_process = None
     try:
         parser = configure_run_parser(Parser(prog=prog, description=_RUN_DESCRIPTION))
         parser.set_defaults(plot_process=plot_process)
         return dispatch(parser, argv)
     finally:
-        plot_process.terminate()
+        if plot_process is not None:
+            plot_process.terminate()
 
 
 def _run_run(args: argparse.Namespace) -> int:

@@ -233,7 +233,7 @@ def run_speed_sweep(
         # The plots in a process of their own, forked now: it imports matplotlib on the
         # core this process leaves idle while it loads the kernel, draws Fig. 5 while the
         # sweep runs and Fig. 6 while this process writes the other files.
-        plotter = _Plotter(plot_process) if plots and executor is not None else None
+        plotter = _Plotter.start(plot_process) if plots and executor is not None else None
         ok = False
         try:
             # Before the pool's workers fork: they inherit the loaded kernel and SciPy.
@@ -305,6 +305,15 @@ class _Plotter:
         self.fig5: Future | None = None
         #: Fig. 6 drawn ahead: (its future, the positions of the speeds it took as infeasible).
         self.fig6_ahead: tuple[Future, list[int]] | None = None
+
+    @classmethod
+    def start(cls, pool: WorkerPool | None = None) -> _Plotter | None:
+        """A plotter in ``pool``, else in a process started now; None where no process can
+        be had (EAGAIN): the plots are then drawn in this process, after the sweep."""
+        try:
+            return cls(pool)
+        except OSError:
+            return None
 
     def draw_fig5(self, folder: ResultFolder, grid: FeasibilityMap, optimum: Optimum | None):
         # The map without its constraints, their styles made here: the plot process then
