@@ -569,6 +569,7 @@ def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, r
             neg_lo = g_lo < 0.0
             seg = sg[i]
             ph = _phase(seg)
+            converged = False
             for _ in range(_MAX_NEWTON):
                 _state(tab, om, t, seg, st)
                 if swing:
@@ -578,19 +579,26 @@ def _reach_roots(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, r
                     lo = t
                 else:
                     hi = t
-                if g == 0.0:
+                step = g / gp
+                # Converged at t (f is its value there): g is zero, or Newton's step is
+                # below the tolerance (its target can then fall a round-off outside the
+                # bracket, which t has just become an end of: bisecting there would restart
+                # from the bracket's middle), as robot/reach.py's _solve.
+                if g == 0.0 or abs(step) <= tol:
+                    converged = True
                     break
-                t_new = t - g / gp
+                t_new = t - step
                 if not (t_new > lo and t_new < hi and math.isfinite(t_new)):
                     t_new = 0.5 * (lo + hi)
                 done = abs(t_new - t) <= tol or hi - lo <= tol
                 t = t_new
                 if done:
                     break
-            _state(tab, om, t, seg, st)
-            if swing:
-                _swing(S, C, t_ss, t, ph, sw)
-            f, g, gp = _dd(st, sw, ends, swing, zc)
+            if not converged:
+                _state(tab, om, t, seg, st)
+                if swing:
+                    _swing(S, C, t_ss, t, ph, sw)
+                f, g, gp = _dd(st, sw, ends, swing, zc)
             if f > fmax:
                 fmax = f
                 tmax = t
