@@ -198,3 +198,20 @@ def test_a_main_job_that_can_fork_no_plot_process_draws_its_plots_itself(capsys,
     for name in ("fig5_feasibility_V0.40.png", "fig6_optimum_vs_speed.png"):
         data = (tmp_path / "r" / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and name in files
+
+
+def test_ctrl_c_while_the_main_job_imports_is_one_line_and_130(capsys, monkeypatch):
+    """Ctrl-C while the main job's parser loads its imports (the plot process already
+    forked) ends the job as Ctrl-C does later: one line on stderr, no traceback, exit status
+    130, and no child process left."""
+    import multiprocessing
+
+    from gaitplan.cli import run
+
+    def interrupted_import(parser):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run, "configure_run_parser", interrupted_import)
+    assert run.run_main(["--speeds", "0.4"]) == 130
+    assert capsys.readouterr().err == "run_opt.py: interrupted (SIGINT)\n"
+    assert multiprocessing.active_children() == []

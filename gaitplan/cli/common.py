@@ -432,8 +432,6 @@ def dispatch(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int
     early (``gaitplan evaluate ... | head -3``) ends the command quietly, with the
     shell's SIGPIPE status 141.
     """
-    from gaitplan.interrupts import exit_status
-
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv and parser.prog == "gaitplan":
         parser.print_help(sys.stderr)
@@ -450,11 +448,19 @@ def dispatch(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> int
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt as exc:
-        print(f"{prog}: interrupted ({str(exc) or 'SIGINT'})", file=sys.stderr)
-        return exit_status(exc)
+        return interrupted(prog, exc)
     except BrokenPipeError:
         _silence_stdout()
         return EXIT_BROKEN_PIPE
+
+
+def interrupted(prog: str, exc: KeyboardInterrupt) -> int:
+    """Say on stderr that ``prog`` was interrupted (Ctrl-C, or a signal that
+    :func:`gaitplan.interrupts.signals_raise` turns into one); its exit status (130, 143)."""
+    from gaitplan.interrupts import exit_status
+
+    print(f"{prog}: interrupted ({str(exc) or 'SIGINT'})", file=sys.stderr)
+    return exit_status(exc)
 
 
 #: Exit status when stdout's reader went away (128 + SIGPIPE, as the shell reports it).

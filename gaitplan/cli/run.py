@@ -13,6 +13,7 @@ from gaitplan.cli.common import (
     bounds_from_args,
     dispatch,
     emit_json,
+    interrupted,
     problem_from_args,
 )
 from gaitplan.cli.types import positive_int, speed_list
@@ -96,7 +97,10 @@ def run_main(argv: Sequence[str] | None = None, prog: str = "run_opt.py") -> int
     except OSError:  # no process to be had now (EAGAIN): the sweep starts one if it can
         plot_process = None
     try:
-        parser = configure_run_parser(Parser(prog=prog, description=_RUN_DESCRIPTION))
+        try:
+            parser = configure_run_parser(Parser(prog=prog, description=_RUN_DESCRIPTION))
+        except KeyboardInterrupt as exc:  # Ctrl-C while the parser's imports load
+            return interrupted(prog, exc)
         parser.set_defaults(plot_process=plot_process)
         return dispatch(parser, argv)
     finally:
