@@ -7,8 +7,14 @@ and writes to results/ the table (CSV, JSON), the optimal step of each speed
 (.npz) and the plots of Figs. 5 and 6. ``--help`` lists the options.
 """
 
-from gaitplan.cli import run_main
-from gaitplan.cli.common import exit_program
+import sys
+
+try:
+    from gaitplan.cli import run_main
+    from gaitplan.cli.common import exit_program
+except KeyboardInterrupt:  # Ctrl-C in the first tens of milliseconds
+    print("run_opt.py: interrupted (SIGINT)", file=sys.stderr)
+    sys.exit(130)
 
 if __name__ == "__main__":
     exit_program(run_main())
