@@ -369,6 +369,30 @@ def _put_rxry(R, i, s2, c2, sb, cb):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _canonical_sc(sc):
+    """A canonical leg's (sin, cos) of theta2 and theta3 and of theta3 + theta4, from sc
+    (rows sin, cos; a column a joint): what its links' rotations are made of."""
+    s2 = sc[0, 1]
+    c2 = sc[1, 1]
+    s3 = sc[0, 2]
+    c3 = sc[1, 2]
+    s4 = sc[0, 3]
+    c4 = sc[1, 3]
+    return s2, c2, s3, c3, s3 * c4 + c3 * s4, c3 * c4 - s3 * s4
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _link_sc(i, s2, c2, s3, c3, s34, c34):
+    """Link i's rotation Rx(t2 if 1 <= i <= 4 else 0) Ry(b_i) as (s_x, c_x, s_b, c_b), b_i
+    theta3 for link 2, theta3 + theta4 for link 3, else 0 (:func:`_canonical_sc`)."""
+    sx = s2 if 1 <= i <= 4 else 0.0
+    cx = c2 if 1 <= i <= 4 else 1.0
+    sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
+    cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
+    return sx, cx, sb, cb
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _fk_canonical(leg, pos, com, sole, sc, signs, p, w, c, s_fk, with_com):
     """:func:`_fk` for a leg whose joint frames all have the trunk's orientation and whose
     axes are +-(z, x, y, y, y, x) exactly: with theta_1 = 0 and theta_3 + theta_4 + theta_5
@@ -377,23 +401,12 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, p, w, c, s_fk, with_com):
     the sines and cosines held in locals) instead of dense 3x3 ones read back from R: the
     links' frames R are not written here (:func:`_rot_canonical` writes them once the
     placement has converged; its Newton evaluations do not read them)."""
-    s2 = sc[0, 1]
-    c2 = sc[1, 1]
-    s3 = sc[0, 2]
-    c3 = sc[1, 2]
-    s4 = sc[0, 3]
-    c4 = sc[1, 3]
-    s34 = s3 * c4 + c3 * s4
-    c34 = c3 * c4 - s3 * s4
-    # link i's rotation Rx(t2 if 1 <= i <= 4 else 0) Ry(b_i): (s_x, c_x, s_b, c_b) per link
+    s2, c2, s3, c3, s34, c34 = _canonical_sc(sc)
     psx = psb = 0.0  # the previous link's
     pcx = pcb = 1.0
     p0 = p1 = p2 = 0.0
     for i in range(6):
-        sx = s2 if 1 <= i <= 4 else 0.0
-        cx = c2 if 1 <= i <= 4 else 1.0
-        sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
-        cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
+        sx, cx, sb, cb = _link_sc(i, s2, c2, s3, c3, s34, c34)
         if i == 0:
             p0 = pos[leg, 0, 0]
             p1 = pos[leg, 0, 1]
@@ -436,19 +449,9 @@ def _fk_canonical(leg, pos, com, sole, sc, signs, p, w, c, s_fk, with_com):
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _rot_canonical(sc, R):
     """The links' frames R of :func:`_fk_canonical` (the same products)."""
-    s2 = sc[0, 1]
-    c2 = sc[1, 1]
-    s3 = sc[0, 2]
-    c3 = sc[1, 2]
-    s4 = sc[0, 3]
-    c4 = sc[1, 3]
-    s34 = s3 * c4 + c3 * s4
-    c34 = c3 * c4 - s3 * s4
+    s2, c2, s3, c3, s34, c34 = _canonical_sc(sc)
     for i in range(6):
-        sx = s2 if 1 <= i <= 4 else 0.0
-        cx = c2 if 1 <= i <= 4 else 1.0
-        sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
-        cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
+        sx, cx, sb, cb = _link_sc(i, s2, c2, s3, c3, s34, c34)
         _put_rxry(R, i, sx, cx, sb, cb)
 
 
