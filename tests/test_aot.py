@@ -333,3 +333,34 @@ def test_the_toolchains_release_is_read_without_importing_it():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", out.stdout
+
+
+_HELPER = "import numba as nb\n\n\n@nb.njit(inline='always')\ndef value():\n    return {v}\n"
+_KERNEL = (
+    "import numba as nb\n\nimport helper\nfrom gaitplan.kernels import aot\n\n\n"
+    "@nb.njit(cache=True)\ndef score():\n    return helper.value()\n\n\n"
+    "aot.key_jit_cache(globals(), [helper.__file__, __file__])\n"
+)
+
+
+def test_jit_cache_sees_edits_of_the_modules_it_inlines(tmp_path):
+    """numba keys a cached function by its own file alone: a kernel that inlines another
+    module's helper (as physical.py does paper.py's) must not load code compiled from that
+    helper's old version once it is edited (aot.key_jit_cache flushes the cache)."""
+    (tmp_path / "kernel.py").write_text(_KERNEL)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.getcwd()])}
+    env.pop("NUMBA_DISABLE_JIT", None)
+
+    def run() -> str:
+        code = "import kernel; print(kernel.score())"
+        done = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path,
+                              capture_output=True, text=True, timeout=300)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        return done.stdout.strip()
+
+    (tmp_path / "helper.py").write_text(_HELPER.format(v=1))
+    assert run() == "1"
+    assert run() == "1"  # from the cache
+    (tmp_path / "helper.py").write_text(_HELPER.format(v=2))  # kernel.py untouched
+    assert run() == "2"
+    assert run() == "2"

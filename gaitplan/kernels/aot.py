@@ -110,6 +110,57 @@ def digest(model: str) -> str:
     return h.hexdigest()
 
 
+def key_jit_cache(namespace: dict, sources) -> None:
+    """Key numba's disk cache of a kernel module by the contents of every file it compiles
+    in (``sources``: paths), not only its own: numba keys each cached function by its own
+    file's modification time and size, so the physical kernel, which inlines the paper
+    kernel's helpers, and both kernels, which read their layout modules' constants, would
+    otherwise load code compiled from the old version of those files after an edit (and the
+    ahead-of-time build, which compiles through the JIT, would build that stale code).
+
+    Called at the end of the kernel module's import (``namespace``: its globals): where the
+    digest of ``sources`` differs from the one kept beside the module's cache files, every
+    cached function of the module is flushed (compiled anew on first use) and the digest
+    kept. Nothing is compiled or loaded here."""
+    from numba.core.dispatcher import Dispatcher
+
+    module = namespace["__name__"]
+    caches = [
+        obj._cache
+        for obj in namespace.values()
+        if isinstance(obj, Dispatcher)
+        and obj.py_func.__module__ == module
+        and hasattr(obj._cache, "cache_path")  # cache=True
+    ]
+    if not caches:
+        return
+    h = hashlib.sha256()
+    for path in sources:
+        path = Path(path)
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    key = h.hexdigest()
+    stamp = Path(caches[0].cache_path) / f"{module}.sources.sha256"
+    try:
+        if stamp.read_text() == key:
+            return
+    except OSError:
+        pass
+    for cache in caches:
+        cache.flush()
+    try:
+        stamp.parent.mkdir(parents=True, exist_ok=True)
+        tmp = stamp.with_name(f".{stamp.name}.{os.getpid()}")
+        tmp.write_text(key)
+        os.replace(tmp, stamp)
+    except OSError:
+        pass  # not kept: the next import flushes again (slower, never stale)
+
+
+def jit_sources(model: str) -> list[Path]:
+    """The files ``model``'s kernel compiles in (those of its ahead-of-time digest)."""
+    return [_HERE / name for name in _SOURCES[model]]
+
+
 def _release(package: str) -> bytes:
     """What identifies the installed release of ``package`` (numba, llvmlite): its
     ``_version.py`` (versioneer's, holding the version and the revision it was built from),

@@ -37,6 +37,7 @@ import math
 import numba as nb
 import numpy as np
 
+from gaitplan.kernels import aot
 from gaitplan.kernels.paper_layout import (
     _N_BOUND,
     _N_BRACKET,
@@ -1290,3 +1291,8 @@ def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
             out[k, MARGIN + JOINT_POSITION] = np.nan
             out[k, OK_ + JOINT_POSITION] = 1.0
         out[k, FEASIBLE] = 1.0 if feasible else 0.0
+
+
+# numba keys each function's disk cache by this file alone: flush it where a file this module
+# compiles in changed (aot.key_jit_cache).
+aot.key_jit_cache(globals(), aot.jit_sources("paper"))

@@ -54,9 +54,10 @@ about 3x the whole kernel's time). So is the loop over the candidates
 the reference counting of the calls it makes per sample cost another 15 % of the
 kernel. Nothing compiled here allocates or counts references.
 
-The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`: numba's disk
-cache of this module does not see edits to that one (clear ``__pycache__`` after
-changing it).
+The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`. numba's disk cache
+of this module, keyed by this file alone, would not see edits to that one: at import,
+:func:`gaitplan.kernels.aot.key_jit_cache` flushes it where any file this module compiles
+in has changed.
 """
 
 from __future__ import annotations
@@ -66,7 +67,7 @@ import math
 import numba as nb
 import numpy as np
 
-from gaitplan.kernels import paper
+from gaitplan.kernels import aot, paper
 from gaitplan.kernels.physical_layout import (
     BRANCH,
     CONTACT_FRICTION,
@@ -1524,3 +1525,8 @@ def _score_all(
                     u_rms = max(u_rms, math.sqrt(0.5 * isq[col] / dur) / jp[J_ICONT, col])
             out[k, WORST + RMS_CURRENT] = u_rms
             out[k, TIME + RMS_CURRENT] = ts[0]
+
+
+# numba keys each function's disk cache by this file alone: flush it where a file this module
+# compiles in changed (aot.key_jit_cache).
+aot.key_jit_cache(globals(), aot.jit_sources("physical"))
