@@ -44,6 +44,26 @@ def test_a_constant_optimum_is_drawn_on_an_axis_from_zero_and_said_to_be_constan
         _close(fig)
 
 
+
+def test_the_constant_label_stands_clear_of_the_curve(falling):
+    """The label of a constant curve covers none of its points (markers included)."""
+    fig = sweep_figure(falling)
+    try:
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        for ax in fig.axes[1:]:
+            (label,) = [t for t in ax.texts if "constant" in t.get_text()]
+            box = label.get_window_extent(renderer)
+            (line,) = ax.get_lines()
+            points = ax.transData.transform(np.column_stack(line.get_data()))
+            radius = line.get_markersize() / 72 * fig.dpi  # the marker's diameter, in pixels
+            near = (points[:, 0] > box.x0 - radius) & (points[:, 0] < box.x1 + radius)
+            assert near.any()  # the label stands over the curve's span
+            gaps = np.maximum(box.y0 - points[near, 1], points[near, 1] - box.y1)
+            assert (gaps > radius).all(), gaps
+    finally:
+        _close(fig)
+
 def test_a_minimum_at_the_end_of_the_range_is_called_so(falling):
     fig = sweep_figure(falling)
     try:

@@ -152,7 +152,8 @@ def sweep_figure(optima: Sequence[Optimum], title: str = "", frame=None):
             lo, hi = np.nanmin(y), np.nanmax(y)
             ax.set_ylim(min(0.0, lo * 1.1), max(hi * 1.15, 1e-9))
             if hi - lo <= _CONSTANT * max(abs(hi), 1e-12):
-                ax.text(0.02, 0.9, f"constant: {hi:.4g}{unit} at every speed",
+                # below the line, which the y range puts at 1 / 1.15 of the panel's height
+                ax.text(0.02, 0.75, f"constant: {hi:.4g}{unit} at every speed",
                         transform=ax.transAxes, va="top")  # fmt: skip
     if np.isfinite(msr).any():
         i = int(np.nanargmin(msr))
