@@ -44,7 +44,6 @@ def test_a_constant_optimum_is_drawn_on_an_axis_from_zero_and_said_to_be_constan
         _close(fig)
 
 
-
 def test_the_constant_label_stands_clear_of_the_curve(falling):
     """The label of a constant curve covers none of its points (markers included)."""
     fig = sweep_figure(falling)
@@ -63,6 +62,7 @@ def test_the_constant_label_stands_clear_of_the_curve(falling):
             assert (gaps > radius).all(), gaps
     finally:
         _close(fig)
+
 
 def test_a_minimum_at_the_end_of_the_range_is_called_so(falling):
     fig = sweep_figure(falling)

@@ -7,7 +7,8 @@ import re
 import pytest
 
 from gaitplan.cli import main
-from gaitplan.search.main_job import speed_label
+from gaitplan.search.main_job import format_table, speed_label
+from gaitplan.search.results import Optimum
 
 
 def test_speed_labels_are_unique_and_keep_two_decimals():
@@ -20,6 +21,25 @@ def test_speed_labels_are_unique_and_keep_two_decimals():
     assert len(set(labels)) == len(labels)
     for lab, v in zip(labels, speeds, strict=True):
         assert float(lab) == pytest.approx(v, abs=1e-12)
+
+
+def test_the_terminal_table_stays_aligned_with_values_wider_than_its_columns():
+    """Every column ends where its header does, whatever the values' widths (a speed of
+    12345.6789 m/s, an MSR of a million)."""
+    optima = [
+        Optimum(12345.6789, False, float("nan"), float("nan"), float("nan"), (), None),
+        Optimum(0.4, True, 0.118, 0.84, 1.4402, ("geometry",), None),
+        Optimum(0.5, True, 0.2, 0.8, 1234567.0, (), None),
+    ]
+    head, rule, *rows = format_table(optima).splitlines()
+    assert len(rule) == len(head) and set(rule) == {"-"}
+    ends = [m.end() for m in re.finditer(r"\S+(?: \S+)*(?= |$)", head)][:6]  # header cells
+    assert len(ends) == 6
+    for row in rows:
+        assert len(row) >= ends[-1]
+        for end in ends:
+            assert row[end - 1] != " " and (end == len(row) or row[end] == " "), (row, end)
+    assert rows[0].endswith("infeasible") and rows[2].endswith("(interior)")
 
 
 def test_progress_bar_counts_speeds(capsys, tmp_path):

@@ -109,7 +109,6 @@ def test_default_box_is_the_papers_and_follows_a_taller_robot(problem):
     assert opt.feasible and "z_c_upper" not in opt.binding and "geometry" in opt.binding
 
 
-
 def test_the_objective_scores_each_candidate_once_and_as_the_problem_does(problem):
     """The optimiser's memo: a batch with repeats, and candidates scored before, cost only
     the distinct new candidates, and J (inf where infeasible) is the problem's own, in the

@@ -159,24 +159,25 @@ def write_table(optima: Sequence[Optimum], folder: Path, stem: str = "optimal_ga
 
 
 def format_table(optima: Sequence[Optimum]) -> str:
-    """The table as fixed-width text for the terminal."""
-    head = (
-        f"{'V [m/s]':>8} {'S* [m]':>8} {'z_c* [m]':>9} {'T [s]':>7} {'steps/s':>8} "
-        f"{'MSR*':>8}  binding"
-    )
-    lines = [head, "-" * len(head)]
+    """The table as fixed-width text for the terminal (a column wider than its default
+    width where a value needs it, so that the columns stay aligned)."""
+    names = ("V [m/s]", "S* [m]", "z_c* [m]", "T [s]", "steps/s", "MSR*")
+    rows = []
     for o in optima:
         if not o.feasible:
-            lines.append(
-                f"{speed_label(o.speed):>8} {'-':>8} {'-':>9} {'-':>7} {'-':>8} {'-':>8}  "
-                "infeasible"
-            )
+            rows.append(([speed_label(o.speed), *"-----"], "infeasible"))
             continue
-        lines.append(
-            f"{speed_label(o.speed):>8} {o.step_length:8.3f} {o.com_height:9.3f} {o.period:7.3f} "
-            f"{1.0 / o.period:8.3f} {o.msr:8.4f}  {', '.join(o.binding) or '(interior)'}"
-        )
-    return "\n".join(lines)
+        cells = [speed_label(o.speed), f"{o.step_length:.3f}", f"{o.com_height:.3f}",
+                 f"{o.period:.3f}", f"{1.0 / o.period:.3f}", f"{o.msr:.4f}"]  # fmt: skip
+        rows.append((cells, ", ".join(o.binding) or "(interior)"))
+    widths = [max(width, *(len(cells[i]) for cells, _ in rows))
+              for i, width in enumerate((8, 8, 9, 7, 8, 8))]  # fmt: skip
+
+    def line(cells, last: str) -> str:
+        return " ".join(f"{c:>{w}}" for c, w in zip(cells, widths, strict=True)) + f"  {last}"
+
+    head = line(names, "binding")
+    return "\n".join([head, "-" * len(head), *(line(cells, last) for cells, last in rows)])
 
 
 def run_speed_sweep(
