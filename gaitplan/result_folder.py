@@ -233,13 +233,18 @@ class ResultFolder:
             home, prefix = self.out / RUNS, f"{os.getpid()}-"
         else:
             home, prefix = self.out.parent, f".{self.out.name}.staging-{os.getpid()}-"
-        try:
-            home.mkdir(exist_ok=True)
-            self._remove_leftovers()
-            self.staging = Path(tempfile.mkdtemp(prefix=prefix, dir=home))
-            os.chmod(self.staging, 0o777 & ~_umask())  # as mkdir would make it, not 0700
-        except OSError as exc:
-            raise ResultFileError(given, f"cannot write there ({exc.strerror})") from None
+        for attempt in range(3):
+            try:
+                home.mkdir(exist_ok=True)
+                self._remove_leftovers()
+                self.staging = Path(tempfile.mkdtemp(prefix=prefix, dir=home))
+                os.chmod(self.staging, 0o777 & ~_umask())  # as mkdir would make it, not 0700
+                break
+            except FileNotFoundError:  # the runs' folder removed by a run that failed (discard)
+                if attempt == 2:
+                    raise ResultFileError(given, "cannot write there (it vanished)") from None
+            except OSError as exc:
+                raise ResultFileError(given, f"cannot write there ({exc.strerror})") from None
 
     def _check(self) -> str:
         """Refuse an unusable ``OUT``; its layout."""
@@ -311,9 +316,16 @@ class ResultFolder:
             self.discard()
 
     def discard(self) -> None:
-        """Remove the staging folder (and whatever it holds), unless it is now the current run."""
+        """Remove the staging folder (and whatever it holds), unless it is now the current run;
+        in the pointer layout also the runs' folder where this run made it and nothing else is
+        in it (a first run into a mount point that fails leaves it as it was)."""
         if not self._switched:
             shutil.rmtree(self.staging, ignore_errors=True)
+            if self.layout == "pointer" and not (self.out / CURRENT).is_symlink():
+                try:
+                    (self.out / RUNS).rmdir()  # only where empty (no other run's staging)
+                except OSError:
+                    pass
 
     def digest_staged(self) -> None:
         """Take the SHA-256 of the files staged so far now, for the manifest; :meth:`commit`
