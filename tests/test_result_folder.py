@@ -325,7 +325,6 @@ def test_a_full_disk_is_one_line_and_leaves_nothing(tmpfs):
     assert list(tmpfs.iterdir()) == []
 
 
-
 def test_a_failed_first_run_into_a_mount_point_leaves_it_empty(tmpfs):
     """A first run whose --out is a mount point (the pointer layout) and whose files do not
     fit (a 300 kB tmpfs) ends with one line, exit 2, and leaves the mount point as it was:
@@ -335,6 +334,7 @@ def test_a_failed_first_run_into_a_mount_point_leaves_it_empty(tmpfs):
     assert p.returncode == 2 and len(lines) == 1, p.stderr
     assert "Traceback" not in p.stderr and "cannot write" in lines[0]
     assert list(tmpfs.iterdir()) == []
+
 
 def test_digests_taken_early_are_taken_again_for_a_file_changed_after(tmp_path):
     """Files digested before the commit (the main job does it while Fig. 6 is drawn) keep

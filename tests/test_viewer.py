@@ -11,7 +11,6 @@ import time
 import urllib.request
 from pathlib import Path
 
-import meshcat
 import numpy as np
 import psutil
 import pytest
@@ -22,7 +21,7 @@ from gaitplan.cli.play import play_main
 from gaitplan.exceptions import ResultFileError, ViewerError
 from gaitplan.model.params import FootParams, GaitParams
 from gaitplan.viz.html_export import RecordingWindow
-from gaitplan.viz.meshcat_server import DEFAULT_PORT, MeshcatServer
+from gaitplan.viz.meshcat_server import DEFAULT_PORT, MeshcatServer, import_meshcat
 from gaitplan.viz.viewer import (
     FPS,
     RobotVisual,
@@ -32,6 +31,7 @@ from gaitplan.viz.viewer import (
     show_walk,
 )
 
+meshcat = import_meshcat()  # without pyzmq's DeprecationWarning
 ROOT = Path(__file__).resolve().parents[1]
 GAIT = GaitParams(0.4, 0.3, 0.72)
 GAIT_ARGS = ["--speed", "0.4", "--step-length", "0.3", "--com-height", "0.72"]
@@ -445,3 +445,21 @@ def test_a_result_walk_plays_the_saved_joint_angles(tmp_path, paper_robot, monke
     monkeypatch.setattr(kin, "leg_motion", no_ik)
     fr = viewer.frames(wk, paper_robot)
     assert fr.q is not None and np.isfinite(fr.q).all()
+
+
+def test_meshcat_imports_without_pyzmqs_deprecation_warning():
+    """meshcat's server module imports pyzmq's deprecated zmq.eventloop.ioloop; gaitplan
+    imports meshcat without that warning (it is not the user's to act on), in a process
+    where warnings are errors, and leaves the process's warning filters as they were."""
+    code = (
+        "import warnings\n"
+        "before = list(warnings.filters)\n"
+        "from gaitplan.viz.meshcat_server import import_meshcat\n"
+        "m = import_meshcat()\n"
+        "assert m.servers.zmqserver.ZMQWebSocketBridge\n"
+        "assert list(warnings.filters) == before\n"
+    )
+    p = subprocess.run([sys.executable, "-W", "error::DeprecationWarning", "-c", code],
+                       capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    assert p.stderr == ""

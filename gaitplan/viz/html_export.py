@@ -15,6 +15,8 @@ import json
 from collections.abc import Sequence
 from pathlib import Path
 
+from gaitplan.viz.meshcat_server import import_meshcat
+
 
 class RecordingWindow:
     """A meshcat window that records commands instead of sending them.
@@ -41,7 +43,7 @@ class RecordingWindow:
 
 def viewer_script() -> str:
     """meshcat's bundled viewer (``main.min.js``), as text."""
-    import meshcat
+    meshcat = import_meshcat()
 
     path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
     return path.read_text(encoding="utf-8")

@@ -29,6 +29,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 
 from gaitplan.exceptions import ViewerError
@@ -41,13 +42,27 @@ PORT_SEARCH = 100
 START_TIMEOUT = 30.0
 
 
+def import_meshcat():
+    """The ``meshcat`` package, imported without the DeprecationWarning that pyzmq raises
+    when meshcat's server module imports ``zmq.eventloop.ioloop`` (meshcat 0.3.2; nothing
+    of gaitplan's uses that module, and a user's warning filters are left as they were)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings(
+            "ignore", message=r"zmq\.eventloop\.ioloop is deprecated", category=DeprecationWarning
+        )
+        import meshcat
+        import meshcat.servers.zmqserver  # the module that warns
+    return meshcat
+
+
 # -- the child process ----------------------------------------------------------
 
 
 def _bridge_class():
     """A ZMQWebSocketBridge whose web app listens on one address (imported lazily)."""
     import tornado.web
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+    ZMQWebSocketBridge = import_meshcat().servers.zmqserver.ZMQWebSocketBridge
 
     class _Bridge(ZMQWebSocketBridge):
         def __init__(self, web_host: str, port: int):

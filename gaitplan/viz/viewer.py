@@ -45,7 +45,7 @@ from gaitplan.fileio import write_text_atomic
 from gaitplan.model.params import FootParams, GaitParams
 from gaitplan.model.walk import Walk
 from gaitplan.viz.html_export import RecordingWindow, standalone_html
-from gaitplan.viz.meshcat_server import MeshcatServer, ZmqWindow
+from gaitplan.viz.meshcat_server import MeshcatServer, ZmqWindow, import_meshcat
 
 if TYPE_CHECKING:
     import meshcat
@@ -384,7 +384,7 @@ class SceneInfo:
 
 
 def _rgba_material(rgba) -> object:
-    import meshcat.geometry as mg
+    mg = import_meshcat().geometry
 
     r, g, b, a = (float(c) for c in rgba)
     color = (round(r * 255) << 16) | (round(g * 255) << 8) | round(b * 255)
@@ -393,7 +393,7 @@ def _rgba_material(rgba) -> object:
 
 def _shape(obj) -> tuple[object, np.ndarray]:
     """(meshcat geometry, 4x4 transform of the shape in the geometry frame) of a visual."""
-    import meshcat.geometry as mg
+    mg = import_meshcat().geometry
 
     g = obj.geometry
     kind = type(g).__name__
@@ -455,8 +455,8 @@ def draw_walk(
         model: "physical" (the walk's COM is the whole body's) or "paper" (the trunk's),
             see :func:`frames`.
     """
-    import meshcat.animation as ma
-    import meshcat.geometry as mg
+    ma = import_meshcat().animation
+    mg = import_meshcat().geometry
     import pinocchio as pin
 
     if show_robot and visual is None:
@@ -627,7 +627,7 @@ def show_walk(
     Raises:
         ViewerError: The port is in use or the server cannot start.
     """
-    import meshcat
+    meshcat = import_meshcat()
 
     if visual is None:
         visual = RobotVisual.load()
@@ -661,7 +661,7 @@ def export_html(
     Raises:
         ResultFileError: ``path`` cannot be written (missing folder, no permission).
     """
-    import meshcat
+    meshcat = import_meshcat()
 
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
