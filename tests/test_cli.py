@@ -33,6 +33,17 @@ def test_evaluate_json_is_one_object_with_the_contract_keys(capsys):
     assert obj["msr"] == pytest.approx(obj["energy_J"] / (60 * 9.81 * 0.3))
 
 
+def test_evaluate_text_aligns_every_constraints_verdict(capsys):
+    """Each constraint's verdict (ok or VIOLATED) starts in the same column, the longest
+    name ("joint_velocity (QDLIM)") included."""
+    code, out, err = _run(capsys, ["evaluate", *GAIT])
+    assert code == 0, err
+    lines = [ln for ln in out.splitlines() if " ok " in ln or " VIOLATED " in ln]
+    assert len(lines) >= 10 and any("(QDLIM)" in ln for ln in lines)
+    columns = {min(i for i in (ln.find(" ok "), ln.find(" VIOLATED ")) if i >= 0) for ln in lines}
+    assert len(columns) == 1, lines
+
+
 def test_evaluate_save_and_csv_agree(capsys, tmp_path):
     """--save writes a result that loads; --csv writes one row per sample of it."""
     npz, csv = tmp_path / "r.npz", tmp_path / "r.csv"

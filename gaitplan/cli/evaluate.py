@@ -56,15 +56,20 @@ def _run_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def format_constraint(name: str, c) -> str:
-    """One constraint's line: name and symbol, verdict, what the worst value is, with its
-    unit and limit (all from the constraint; docs/model.md, "Constraints")."""
-    label = f"{name} ({c.symbol})" if c.symbol else name
+def _label(name: str, c) -> str:
+    return f"{name} ({c.symbol})" if c.symbol else name
+
+
+def format_constraint(name: str, c, width: int = 15) -> str:
+    """One constraint's line: name and symbol (in ``width`` characters at least), verdict,
+    what the worst value is, with its unit and limit (all from the constraint;
+    docs/model.md, "Constraints")."""
+    label = _label(name, c)
     if not np.isfinite(c.worst):  # a motion constraint of a candidate without a motion
-        return f"  {label:15s} not judged: no motion (the legs cannot reach)"
+        return f"  {label:{width}s} not judged: no motion (the legs cannot reach)"
     u = f" {c.unit}" if c.unit and c.unit != "-" else ""
     return (
-        f"  {label:15s} {'ok      ' if c.ok else 'VIOLATED'} {c.quantity or 'worst'} "
+        f"  {label:{width}s} {'ok      ' if c.ok else 'VIOLATED'} {c.quantity or 'worst'} "
         f"{c.worst:.6g}{u} (limit {c.limit:.6g}{u}) at t = {c.time:+.4f} s"
     )
 
@@ -77,7 +82,8 @@ def _format_result(r) -> str:
         f"T = {r.period:.4g} s",
         f"MSR J = {_number(r.msr)}   E = {_number(r.energy_J, ' J')} per step   {verdict}",
     ]
-    lines += [format_constraint(name, c) for name, c in r.constraints.items()]
+    width = max([15, *(len(_label(name, c)) for name, c in r.constraints.items())])
+    lines += [format_constraint(name, c, width) for name, c in r.constraints.items()]
     if r.options.model == "physical":
         lines[2] = lines[2].replace("MSR J", "electrical cost of transport of the leg drives J")
         if np.isfinite(r.zmp_deviation):
