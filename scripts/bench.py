@@ -43,6 +43,16 @@ Physical model (the default), V = 0.5 m/s on Talos:
   time over the batched candidate; ``physical_talos_vs_reference_max_rel_msr_diff``
   their MSR agreement.
 
+The keys above are measured on one thread (the fair loops run on one core, and the main
+job's workers score on one each). On every thread the library takes by default
+(:func:`gaitplan.kernels.threads`, the machine's cores; the batch split between them):
+
+* ``threads``: how many; ``candidate_threads_ms`` (paper model, paper robot, V = 0.8 m/s)
+  and ``physical_talos_candidate_threads_ms`` (Talos): a candidate of a batch of
+  ``threads_batch`` (384, the optimiser's coarse grid), and ``threads_speedup``,
+  ``physical_talos_threads_speedup``: the same batch on one thread over that, timed
+  alternately.
+
 The main job, each run a fresh process writing to a temporary folder, the median of
 ``--main-job-runs`` runs (default 3; the runs in ``<key>_runs``):
 
@@ -67,12 +77,15 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from gaitplan import kernels
 from gaitplan.robot.kinematics import configuration
 from gaitplan.scoring.energy import integrate, specific_resistance, supply_power
 from gaitplan.scoring.problem import ModelOptions, Problem
 
 #: Agreement of the fair loop's MSR with the fast path's that the bench asserts [-].
 FAIR_LOOP_RTOL = 1e-9
+#: Candidates of the threads keys' batch: the optimiser's coarse grid.
+THREADS_BATCH = 384
 
 
 def _median_ms(fn, repeat: int, per: int = 1) -> float:
@@ -222,6 +235,52 @@ def bench_candidates(batch: int, repeat: int) -> dict:
         "speedup_vs_reference": reference / batched,
         "fair_loop_vs_fast_max_rel_msr_diff": fair,
         "fast_vs_reference_max_rel_msr_diff": agreement,
+    }
+
+
+def bench_threads(repeat: int, batch: int = THREADS_BATCH) -> dict:
+    """Batched scoring on every thread the library takes by default
+    (:func:`gaitplan.kernels.threads`: the machine's cores; the batch split between them)
+    against one thread, the same batch of ``batch`` candidates (the optimiser's coarse grid)
+    timed alternately: what a library call of a batch costs a candidate, where the keys
+    above are one core's (the fair loops run on one, and the main job's workers score on
+    one each)."""
+    from gaitplan.robot.descriptions import builtin_robots
+
+    paper = Problem(options=ModelOptions(model="paper"))
+    rng = np.random.default_rng(0)
+    S, z = rng.uniform(0.1, 0.5, batch), rng.uniform(0.55, 0.75, batch)
+    talos = builtin_robots()["talos"].problem()
+    _, hi = talos.com_height_range()
+    St, zt = rng.uniform(0.1, 0.4, batch), rng.uniform(hi - 0.2, hi - 0.05, batch)
+    with kernels.limit_threads(1):
+        one = talos.score(0.5, St, zt).msr
+    many = talos.score(0.5, St, zt).msr
+    if not np.array_equal(one, many, equal_nan=True):
+        raise AssertionError("a batch on several threads scored otherwise than on one")
+
+    def pair(score, reps: int) -> tuple[float, float]:
+        def one_thread():
+            with kernels.limit_threads(1):
+                score()
+
+        split, single = [], []
+        for _ in range(reps + 1):  # the first pair warms up
+            for f, times in ((score, split), (one_thread, single)):
+                t0 = time.perf_counter()
+                f()
+                times.append((time.perf_counter() - t0) * 1e3 / batch)
+        return statistics.median(split[1:]), statistics.median(single[1:])
+
+    paper_ms, paper_one = pair(lambda: paper.score(0.8, S, z), repeat)
+    talos_ms, talos_one = pair(lambda: talos.score(0.5, St, zt), max(3, repeat // 3))
+    return {
+        "threads": kernels.threads(),
+        "threads_batch": batch,
+        "candidate_threads_ms": paper_ms,
+        "threads_speedup": paper_one / paper_ms,
+        "physical_talos_candidate_threads_ms": talos_ms,
+        "physical_talos_threads_speedup": talos_one / talos_ms,
     }
 
 
@@ -451,10 +510,12 @@ def main(argv=None) -> int:
     )
     p.add_argument("--no-sweep", action="store_true", help="skip the design-sweep executors")
     args = p.parse_args(argv)
-    out = bench_candidates(args.batch, args.repeat)
-    out.update(bench_talos(args.batch, args.repeat))
-    out.update(bench_fused(args.batch, args.repeat))
-    out.update(bench_physical(args.batch, args.repeat))
+    with kernels.limit_threads(1):  # the keys before bench_threads': one core, as the loops
+        out = bench_candidates(args.batch, args.repeat)
+        out.update(bench_talos(args.batch, args.repeat))
+        out.update(bench_fused(args.batch, args.repeat))
+        out.update(bench_physical(args.batch, args.repeat))
+    out.update(bench_threads(args.repeat))
     if not args.no_main_job:
         for key, model in (("main_job_s", "physical"), ("main_job_paper_s", "paper")):
             runs = bench_main_job(model, args.main_job_runs)
@@ -505,6 +566,13 @@ def main(argv=None) -> int:
             f" (MSR agrees to {out['physical_talos_fair_loop_vs_fast_max_rel_msr_diff']:.1e}): "
             f"speedup {out['physical_talos_speedup']:.0f}x batched, "
             f"{out['physical_talos_speedup_single']:.0f}x alone"
+        )
+        print(
+            f"batched x{out['threads_batch']} on {out['threads']} threads: "
+            f"{out['candidate_threads_ms']:.3f} ms per candidate (paper model; "
+            f"{out['threads_speedup']:.2f}x one thread), "
+            f"{out['physical_talos_candidate_threads_ms']:.3f} ms (physical model, Talos; "
+            f"{out['physical_talos_threads_speedup']:.2f}x)"
         )
         if "main_job_s" in out:
             print(

@@ -56,3 +56,12 @@ def test_physical_fair_loop_gives_the_fast_paths_msr(bench, paper_robot, robot):
     assert bench.physical_fair_loop(problem, V, S, z)() == pytest.approx(
         fast, rel=bench.FAIR_LOOP_RTOL
     )
+
+
+def test_the_threads_keys_score_as_one_thread_does(bench):
+    """bench_threads times the batched calls on the default threads, after checking that
+    a batch split between them scores as on one thread (it raises otherwise)."""
+    out = bench.bench_threads(1, batch=8)
+    assert out["threads"] >= 1 and out["threads_batch"] == 8
+    assert out["candidate_threads_ms"] > 0 and out["physical_talos_candidate_threads_ms"] > 0
+    assert out["threads_speedup"] > 0 and out["physical_talos_threads_speedup"] > 0

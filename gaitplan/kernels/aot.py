@@ -331,14 +331,24 @@ def _build(model: str, path: Path) -> str | None:
         tempfile.tempdir = str(tmp)  # pycc's own scratch too, removed below whatever happens
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # pycc's pending deprecation
+            from numba import types
             from numba.pycc import CC
 
             kernel = importlib.import_module(f"gaitplan.kernels.{model}")
             names = ", ".join(name for name, _, _ in SIGNATURES[model])
-            namespace = {"_score_all": kernel._score_all}
+            ptr = types.voidptr
+            namespace = {
+                "_score_all": kernel._score_all,
+                "_save": types.ExternalFunction("PyEval_SaveThread", ptr()),
+                "_restore": types.ExternalFunction("PyEval_RestoreThread", types.void(ptr)),
+            }
             # The exported function calls the dispatcher, which compiles _score_all with its
-            # own options (no reference counting, numpy's error model).
-            exec(f"def score_all({names}):\n    _score_all({names})\n", namespace)
+            # own options (no reference counting, numpy's error model), with the GIL released
+            # (as the JIT's nogil=True): the loop touches no Python object, and it raises
+            # nothing given scratch of score_batch's sizes (an error would return past
+            # _restore, without the GIL: only score_batch calls it).
+            exec(f"def score_all({names}):\n    state = _save()\n    _score_all({names})\n"
+                 "    _restore(state)\n", namespace)  # fmt: skip
             cc = CC(module_name(model))
             cc.output_dir = str(tmp)
             cc.verbose = False

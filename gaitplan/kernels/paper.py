@@ -1015,7 +1015,7 @@ def _view(buf, at, shape):
     return buf[at : at + size].reshape(shape), at + size
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, nogil=True)
 def _score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork):
     """The loop of :func:`~gaitplan.kernels.paper_layout.score_batch` over its candidates,
     compiled without numba's reference counting: the views it takes per sample (of

@@ -4,13 +4,20 @@ What :mod:`gaitplan.scoring.fused` needs to call the paper model's kernel
 (:mod:`gaitplan.kernels.paper`) and read its output, importable where the kernel
 runs ahead-of-time compiled (:mod:`gaitplan.kernels.aot`) and numba is never
 imported. The kernel reads these constants as numba globals, frozen into its
-compiled code: numba's disk cache of ``paper.py`` does not see an edit here
-(clear ``gaitplan/kernels/__pycache__`` after one; the ahead-of-time build does).
+compiled code (numba's disk cache of ``paper.py`` is flushed after an edit here:
+:func:`gaitplan.kernels.aot.key_jit_cache`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from gaitplan import kernels
+
+#: Candidates a thread scores at least (:func:`score_batch`): about 1 ms of work here, well
+#: above the 0.1-0.2 ms that handing a chunk to a thread and waiting for it cost here (a
+#: thread's wake-up on this machine), so that a batch splits from 128 candidates.
+MIN_CHUNK = 64
 
 #: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it).
 OK, UNREACHABLE, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4
@@ -74,8 +81,19 @@ def score_batch(score_all, V, S, zc, params, regen, n_samples, gc_only, out) -> 
     (omega T / 2 overflows), INVALID (V, S or z_c not finite and > 0) or BRANCH
     (:mod:`gaitplan.kernels.paper`). With ``gc_only`` only GC's worst, time and margin
     are computed.
+
+    The candidates are scored on :func:`gaitplan.kernels.threads` threads, in chunks of at
+    least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.in_chunks`).
     """
     n, nbk = sample_counts(n_samples)
-    work = np.zeros(9 * _N_SEG + _N_BOUND + 30 * n + 7 * nbk + _WORK_FIXED)
-    iwork = np.zeros(2 * (n + nbk), dtype=np.int64)
-    score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork)
+    size, isize = 9 * _N_SEG + _N_BOUND + 30 * n + 7 * nbk + _WORK_FIXED, 2 * (n + nbk)
+
+    def call(lo: int, hi: int) -> None:
+        work, iwork = np.zeros(size), np.zeros(isize, dtype=np.int64)
+        if hi - lo == S.shape[0]:
+            score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork)
+        else:
+            score_all(V, S[lo:hi], zc[lo:hi], params, regen, n_samples, gc_only, out[lo:hi],
+                      work, iwork)  # fmt: skip
+
+    kernels.in_chunks(call, S.shape[0], MIN_CHUNK)

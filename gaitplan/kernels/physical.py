@@ -1117,7 +1117,7 @@ def _drives(cols, jp, jr, need, qd, qdd, tau, qang, i, dt, isq, i_prev, util):
     return p_bus, p_clip
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@nb.njit(cache=True, error_model="numpy", _nrt=False, nogil=True)
 def _score_all(
     V,
     S,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitplan import kernels
 from gaitplan.kernels.paper_layout import (
     _N_BOUND,
     _N_SEG,
@@ -22,6 +23,9 @@ from gaitplan.kernels.paper_layout import (
     sample_counts,
 )
 
+#: Candidates a thread scores at least (:func:`score_batch`): a Talos candidate takes about
+#: 0.2 ms here, the hand-over of a chunk to a thread and the wait for it 0.1-0.2 ms.
+MIN_CHUNK = 4
 #: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it;
 #: STOPPED: a value passed its threshold in ``stop``, the pass was cut short).
 OK, PRUNED, UNREACHABLE, STOPPED, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4, 5, 6
@@ -101,11 +105,20 @@ def score_batch(score_all, *args) -> None:
     times of kinds that need the motion, energy and MSR are NaN without motion; status
     OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails), STOPPED,
     OUT_OF_RANGE, INVALID or BRANCH (the numpy path handles those three). With ``gc_only``
-    only GC.
+    only GC. The candidates are scored on :func:`gaitplan.kernels.threads` threads, in
+    chunks of at least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.in_chunks`).
     """
     n_samples, jp = args[_ARG_N_SAMPLES], args[_ARG_JP]
     n, nbk = sample_counts(n_samples)
     nj = jp.shape[1]
-    work = np.zeros(_WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * nj)
-    iwork = np.zeros(n + nbk, dtype=np.int64)
-    score_all(*args, work, iwork)
+    size = _WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * nj
+    V, S, zc, out = args[0], args[1], args[2], args[-1]
+
+    def call(lo: int, hi: int) -> None:
+        work, iwork = np.zeros(size), np.zeros(n + nbk, dtype=np.int64)
+        if hi - lo == S.shape[0]:
+            score_all(*args, work, iwork)
+        else:
+            score_all(V, S[lo:hi], zc[lo:hi], *args[3:-1], out[lo:hi], work, iwork)
+
+    kernels.in_chunks(call, S.shape[0], MIN_CHUNK)

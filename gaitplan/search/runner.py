@@ -60,6 +60,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from gaitplan import kernels
 from gaitplan.exceptions import ParameterError
 from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import Bounds, FeasibilityMap, Optimum, feasibility_map, optimize
@@ -206,16 +207,23 @@ def install_problems(payloads: Mapping[str, bytes]) -> None:
             _installed[digest] = pickle.loads(data)
 
 
+# A job on an executor's worker scores on one thread: the executor gives every core a
+# worker of its own (kernels.limit_threads).
+
+
 def _run_installed(digest: str, job: Job) -> Any:
-    return job.run(_registered(digest, None))
+    with kernels.limit_threads(1):
+        return job.run(_registered(digest, None))
 
 
 def _run_shared(problem: Problem, job: Job) -> Any:
-    return job.run(problem)
+    with kernels.limit_threads(1):
+        return job.run(problem)
 
 
 def _run_chunk(payloads: Mapping[str, bytes], items: Sequence[tuple[str, Job]]) -> list:
-    return [job.run(_registered(digest, payloads[digest])) for digest, job in items]
+    with kernels.limit_threads(1):
+        return [job.run(_registered(digest, payloads[digest])) for digest, job in items]
 
 
 # ----------------------------------------------------------------- executors

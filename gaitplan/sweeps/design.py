@@ -49,6 +49,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from gaitplan import kernels
 from gaitplan.exceptions import DesignError, GaitplanError
 from gaitplan.model.params import BipedParams, FootParams
 
@@ -609,7 +610,7 @@ def compute_row(context: SweepContext, row: Row) -> RowResult:
     t0 = time.perf_counter()
     worker = f"{socket.gethostname()}:{os.getpid()}"
     try:
-        with threadpool_limits(limits=1, user_api="blas"):
+        with threadpool_limits(limits=1, user_api="blas"), kernels.limit_threads(1):
             problem, bounds = design_problem(context, row.point, row.eta)
             opt = optimize(problem, row.speed, bounds=bounds, keep_result=False)
     except GaitplanError as exc:
