@@ -86,14 +86,15 @@ def score_batch(score_all, V, S, zc, params, regen, n_samples, gc_only, out) -> 
     least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.in_chunks`).
     """
     n, nbk = sample_counts(n_samples)
+    k = len(S) if hasattr(S, "__len__") else 1  # (the kernel's entry refuses a non-array)
     size, isize = 9 * _N_SEG + _N_BOUND + 30 * n + 7 * nbk + _WORK_FIXED, 2 * (n + nbk)
 
     def call(lo: int, hi: int) -> None:
         work, iwork = np.zeros(size), np.zeros(isize, dtype=np.int64)
-        if hi - lo == S.shape[0]:
+        if hi - lo == k:
             score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork)
         else:
             score_all(V, S[lo:hi], zc[lo:hi], params, regen, n_samples, gc_only, out[lo:hi],
                       work, iwork)  # fmt: skip
 
-    kernels.in_chunks(call, S.shape[0], MIN_CHUNK)
+    kernels.in_chunks(call, k, MIN_CHUNK)

@@ -113,12 +113,13 @@ def score_batch(score_all, *args) -> None:
     nj = jp.shape[1]
     size = _WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * nj
     V, S, zc, out = args[0], args[1], args[2], args[-1]
+    k = len(S) if hasattr(S, "__len__") else 1  # (the kernel's entry refuses a non-array)
 
     def call(lo: int, hi: int) -> None:
         work, iwork = np.zeros(size), np.zeros(n + nbk, dtype=np.int64)
-        if hi - lo == S.shape[0]:
+        if hi - lo == k:
             score_all(*args, work, iwork)
         else:
             score_all(V, S[lo:hi], zc[lo:hi], *args[3:-1], out[lo:hi], work, iwork)
 
-    kernels.in_chunks(call, S.shape[0], MIN_CHUNK)
+    kernels.in_chunks(call, k, MIN_CHUNK)
