@@ -33,7 +33,6 @@ interrupt it at a chosen instant.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import errno
 import hashlib
 import json
@@ -76,7 +75,7 @@ def _exchange(a: Path, b: Path) -> bool:
     """Swap the paths ``a`` and ``b`` in one step; False where the system cannot."""
     if not sys.platform.startswith("linux"):
         return False
-    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    libc = ctypes.CDLL(None, use_errno=True)  # libc's symbols, without find_library's ldconfig
     fn = getattr(libc, "renameat2", None)
     if fn is None:
         return False

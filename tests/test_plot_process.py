@@ -215,3 +215,40 @@ def test_ctrl_c_while_the_main_job_imports_is_one_line_and_130(capsys, monkeypat
     assert run.run_main(["--speeds", "0.4"]) == 130
     assert capsys.readouterr().err == "run_opt.py: interrupted (SIGINT)\n"
     assert multiprocessing.active_children() == []
+
+
+#: In a child of the test below: the subprocesses this process started (audit hook).
+SPAWNED: list = []
+
+
+def _pdeathsig_and_spawned() -> tuple[int, list]:
+    import ctypes
+
+    sig = ctypes.c_int()
+    ctypes.CDLL(None).prctl(2, ctypes.byref(sig), 0, 0, 0)  # PR_GET_PDEATHSIG
+    return sig.value, list(SPAWNED)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="prctl is Linux's")
+def test_a_pools_worker_is_killed_with_its_parent_and_runs_no_ldconfig():
+    """A WorkerPool's worker asks the kernel for SIGKILL when its parent dies (prctl), from
+    the process's own libc symbols: no subprocess in its start (ctypes.util.find_library
+    runs ldconfig)."""
+    import signal
+    from pathlib import Path
+
+    code = (
+        "import sys\n"
+        "sys.path.insert(0, sys.argv[1])\n"
+        "import test_plot_process as t\n"
+        "from gaitplan.workers import WorkerPool\n"
+        "sys.addaudithook(lambda e, a: t.SPAWNED.append(a) if e == 'subprocess.Popen' else None)\n"
+        "pool = WorkerPool(1)\n"
+        "sig, spawned = pool.submit(t._pdeathsig_and_spawned).result()\n"
+        "print(sig, spawned == [], spawned)\n"
+        "pool.terminate()\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent)],
+                       capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split()[:2] == [str(int(signal.SIGKILL)), "True"], p.stdout
