@@ -35,6 +35,22 @@ def paper_robot(paper_params) -> Robot:
     return load_paper_robot(paper_params)
 
 
+@pytest.fixture(scope="session")
+def kernel_problems():
+    """The problems the compiled kernels are checked on: each kernel on the paper's robot
+    (paper model, physical model), the anthropometric variant and Talos (physical)."""
+    from gaitplan.robot.descriptions import robot_description
+    from gaitplan.robot.urdf import paper_biped_urdf
+    from gaitplan.scoring.problem import ModelOptions, Problem
+
+    return {
+        "paper/paper": Problem(options=ModelOptions(model="paper")),
+        "paper/physical": Problem(),
+        "anthropometric/physical": Problem(Robot.from_urdf(paper_biped_urdf(anthropometric=True))),
+        "talos/physical": robot_description("talos").problem(),
+    }
+
+
 @pytest.fixture(scope="session", autouse=True)
 def compiled_kernels(tmp_path_factory) -> None:
     """The compiled kernels of gaitplan.kernels, compiled once per session before any test.

@@ -18,25 +18,16 @@ import pytest
 
 from gaitplan import kernels
 from gaitplan.kernels import aot, paper_layout, physical_layout
-from gaitplan.robot.biped import Robot
 from gaitplan.scoring import fused
-from gaitplan.scoring.problem import ModelOptions, Problem
+from gaitplan.scoring.problem import Problem
 from gaitplan.search.optimizer import default_bounds
 
 pytestmark = pytest.mark.skipif(not kernels.available(), reason="numba is not installed")
 
 
 @pytest.fixture(scope="module")
-def problems() -> dict[str, Problem]:
-    from gaitplan.robot.descriptions import robot_description
-    from gaitplan.robot.urdf import paper_biped_urdf
-
-    return {
-        "paper/paper": Problem(options=ModelOptions(model="paper")),
-        "paper/physical": Problem(),
-        "anthropometric/physical": Problem(Robot.from_urdf(paper_biped_urdf(anthropometric=True))),
-        "talos/physical": robot_description("talos").problem(),
-    }
+def problems(kernel_problems) -> dict[str, Problem]:
+    return kernel_problems
 
 
 def _built(model: str):

@@ -22,13 +22,11 @@ needs_numba = pytest.mark.skipif(not kernels.available(), reason="numba is not i
 
 
 @pytest.fixture(scope="module")
-def problems() -> dict[str, Problem]:
-    from gaitplan.robot.descriptions import robot_description
-
+def problems(kernel_problems) -> dict[str, Problem]:
     return {
-        "paper": Problem(options=ModelOptions(model="paper")),
-        "physical": Problem(),
-        "talos": robot_description("talos").problem(),
+        "paper": kernel_problems["paper/paper"],
+        "physical": kernel_problems["paper/physical"],
+        "talos": kernel_problems["talos/physical"],
     }
 
 
