@@ -326,6 +326,42 @@ def test_the_toolchains_release_is_read_without_importing_it():
     assert out.stdout.strip() == "", out.stdout
 
 
+@pytest.mark.parametrize(
+    ("name", "short"),
+    [("paper/paper", s) for s in ("work", "iwork", "params", "n_samples")]
+    + [("talos/physical", s) for s in ("work", "iwork", "n_samples")],  # (reshapes no input)
+)
+def test_scratch_smaller_than_score_batchs_is_refused_before_the_kernel_runs(problems, name, short):
+    """The module's loop runs without the GIL, where an error cannot be raised: its entry
+    refuses what the loop would fail on (scratch smaller than score_batch makes it, paper's
+    params cut short, no samples) with a ValueError, and writes nothing into out."""
+    model, args = _args(problems[name], 0.5, 3, seed=2)
+    layout = _layout(model)
+    names = [n for n, _, _ in aot.SIGNATURES[model]]
+    if model == "paper":
+        size, isize = layout.scratch_sizes(args[names.index("n_samples")])
+    else:
+        jp = args[names.index("jp")]
+        size, isize = layout.scratch_sizes(args[names.index("n_samples")], jp.shape[1])
+    args = list(args)
+    work, iwork = np.zeros(size), np.zeros(isize, dtype=np.int64)
+    if short == "work":
+        work = np.zeros(size - 1)
+    elif short == "iwork":
+        iwork = np.zeros(isize - 1, dtype=np.int64)
+    elif short == "params":
+        args[names.index("params")] = args[names.index("params")][:-1].copy()
+    else:
+        args[names.index("n_samples")] = 0
+    out = np.full((3, layout.N_OUT), -7.0)
+    with pytest.raises(ValueError, match="score_batch"):
+        _built(model)(*args, out, work, iwork)
+    assert (out == -7.0).all()
+    if short in ("work", "iwork"):  # the sizes score_batch makes pass
+        _built(model)(*args, out, np.zeros(size), np.zeros(isize, dtype=np.int64))
+        assert (out[:, layout.STATUS] != -7.0).all()
+
+
 _HELPER = "import numba as nb\n\n\n@nb.njit(inline='always')\ndef value():\n    return {v}\n"
 _KERNEL = (
     "import numba as nb\n\nimport helper\nfrom gaitplan.kernels import aot\n\n\n"

@@ -259,6 +259,22 @@ def _checked(model: str, fn):
     n_args = len(SIGNATURES[model])
     ndarray = np.ndarray
     checked = [None] * n_args
+    at = {name: i for i, (name, _, _) in enumerate(SIGNATURES[model])}
+    i_samples, i_work, i_iwork = at["n_samples"], at["work"], at["iwork"]
+
+    def sizes_ok(args) -> bool:
+        """The scratch of score_batch's sizes at least, and paper's params whole: what the
+        loop reshapes, the only thing in it that could raise (without the GIL)."""
+        n_samples = args[i_samples]
+        if not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
+            return False
+        if model == "paper":
+            if args[at["params"]].shape[0] < paper_layout.N_PARAMS:
+                return False
+            need = paper_layout.scratch_sizes(n_samples)
+        else:
+            need = physical_layout.scratch_sizes(n_samples, args[at["jp"]].shape[1])
+        return args[i_work].shape[0] >= need[0] and args[i_iwork].shape[0] >= need[1]
 
     def score_all(*args):
         if len(args) != n_args:
@@ -279,6 +295,11 @@ def _checked(model: str, fn):
                     f"C-ordered {dtype} array of rank {rank}"
                 )
             checked[i] = a
+        if not sizes_ok(args):
+            raise ValueError(
+                f"{model} kernel: n_samples must be >= 1 and work, iwork (and paper's params) "
+                "at least as large as score_batch makes them"
+            )
         fn(*args)
 
     return score_all
@@ -346,7 +367,7 @@ def _build(model: str, path: Path) -> str | None:
             # own options (no reference counting, numpy's error model), with the GIL released
             # (as the JIT's nogil=True): the loop touches no Python object, and it raises
             # nothing given scratch of score_batch's sizes (an error would return past
-            # _restore, without the GIL: only score_batch calls it).
+            # _restore, without the GIL), which _checked requires before each call.
             exec(f"def score_all({names}):\n    state = _save()\n    _score_all({names})\n"
                  "    _restore(state)\n", namespace)  # fmt: skip
             cc = CC(module_name(model))

@@ -60,6 +60,12 @@ def sample_counts(n_samples: int) -> tuple[int, int]:
     return n_samples + 2 * (_N_BOUND - 2), _N_BRACKET + 2 * (_N_BOUND - 2)
 
 
+def scratch_sizes(n_samples: int) -> tuple[int, int]:
+    """The floats and the integers of the kernel's scratch (``work``, ``iwork``)."""
+    n, nbk = sample_counts(n_samples)
+    return 9 * _N_SEG + _N_BOUND + 30 * n + 7 * nbk + _WORK_FIXED, 2 * (n + nbk)
+
+
 def score_batch(score_all, V, S, zc, params, regen, n_samples, gc_only, out) -> None:
     """Score K candidates at speed V into out (K, N_OUT) (columns: module constants) with
     ``score_all``, the kernel's loop (compiled ahead of time or by numba's JIT, which
@@ -85,9 +91,8 @@ def score_batch(score_all, V, S, zc, params, regen, n_samples, gc_only, out) -> 
     The candidates are scored on :func:`gaitplan.kernels.threads` threads, in chunks of at
     least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.in_chunks`).
     """
-    n, nbk = sample_counts(n_samples)
     k = len(S) if hasattr(S, "__len__") else 1  # (the kernel's entry refuses a non-array)
-    size, isize = 9 * _N_SEG + _N_BOUND + 30 * n + 7 * nbk + _WORK_FIXED, 2 * (n + nbk)
+    size, isize = scratch_sizes(n_samples)
 
     def call(lo: int, hi: int) -> None:
         work, iwork = np.zeros(size), np.zeros(isize, dtype=np.int64)

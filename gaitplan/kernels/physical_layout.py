@@ -82,6 +82,13 @@ _NAMES = [name for name, _, _ in ARGUMENTS]
 _ARG_JP, _ARG_N_SAMPLES = _NAMES.index("jp"), _NAMES.index("n_samples")
 
 
+def scratch_sizes(n_samples: int, n_joints: int) -> tuple[int, int]:
+    """The floats and the integers of the kernel's scratch (``work``, ``iwork``)."""
+    n, nbk = sample_counts(n_samples)
+    floats = _WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * n_joints
+    return floats, n + nbk
+
+
 def score_batch(score_all, *args) -> None:
     """Score K candidates at speed V into out (K, N_OUT) (columns: module constants) with
     ``score_all``, the kernel's loop (compiled ahead of time or by numba's JIT, which
@@ -108,15 +115,12 @@ def score_batch(score_all, *args) -> None:
     only GC. The candidates are scored on :func:`gaitplan.kernels.threads` threads, in
     chunks of at least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.in_chunks`).
     """
-    n_samples, jp = args[_ARG_N_SAMPLES], args[_ARG_JP]
-    n, nbk = sample_counts(n_samples)
-    nj = jp.shape[1]
-    size = _WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * nj
+    size, isize = scratch_sizes(args[_ARG_N_SAMPLES], args[_ARG_JP].shape[1])
     V, S, zc, out = args[0], args[1], args[2], args[-1]
     k = len(S) if hasattr(S, "__len__") else 1  # (the kernel's entry refuses a non-array)
 
     def call(lo: int, hi: int) -> None:
-        work, iwork = np.zeros(size), np.zeros(n + nbk, dtype=np.int64)
+        work, iwork = np.zeros(size), np.zeros(isize, dtype=np.int64)
         if hi - lo == k:
             score_all(*args, work, iwork)
         else:
