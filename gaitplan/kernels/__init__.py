@@ -186,7 +186,11 @@ def in_chunks(call: Callable[[int, int], None], k: int, min_chunk: int) -> None:
     at once (this one runs the first chunk, helper thread i the i-th after it; ``call(0, k)``
     alone where there is one chunk).
     Every chunk has ended when this returns or raises (the first chunk's error first)."""
-    n = min(threads(), k // max(min_chunk, 1))
+    min_chunk = max(min_chunk, 1)
+    if k < 2 * min_chunk:  # one chunk, without reading the thread count (about 10 us)
+        call(0, k)
+        return
+    n = min(threads(), k // min_chunk)
     if n <= 1:
         call(0, k)
         return
