@@ -69,6 +69,7 @@ def test_a_batch_on_several_threads_is_scored_as_on_one_to_the_bit(problems, nam
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv(kernels.ENV_THREADS, str(n))
         mp.setattr(kernels, "in_chunks", spy)
+        mp.setattr(layout, "MIN_CHUNK", 1)  # (a batch this small is otherwise one call)
         kernels.scorer(model)(*args, many)
     assert len(seen) == n and len({t for _, _, t in seen}) == n  # n chunks, n threads
     assert sorted((lo, hi) for lo, hi, _ in seen)[0][0] == 0

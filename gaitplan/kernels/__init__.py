@@ -205,3 +205,23 @@ def in_chunks(call: Callable[[int, int], None], k: int, min_chunk: int) -> None:
         concurrent.futures.wait(futures)
     for f in futures:
         f.result()
+
+
+def score_in_chunks(score_all, args: tuple, sizes: tuple[int, int], min_chunk: int) -> None:
+    """``score_all(*args, work, iwork)`` for a kernel's loop whose arguments ``args`` hold
+    the candidates' S and z_c at positions 1 and 2 and the output rows last: over
+    :func:`in_chunks` of them, each chunk with scratch of ``sizes`` (floats, integers) of
+    its own; a batch too small to split in one call, without the chunks' closure."""
+    import numpy as np
+
+    S, zc, out = args[1], args[2], args[-1]
+    k = len(S) if hasattr(S, "__len__") else 1  # (the kernel's entry refuses a non-array)
+    if k < 2 * max(min_chunk, 1):
+        score_all(*args, np.zeros(sizes[0]), np.zeros(sizes[1], dtype=np.int64))
+        return
+
+    def call(lo: int, hi: int) -> None:
+        work, iwork = np.zeros(sizes[0]), np.zeros(sizes[1], dtype=np.int64)
+        score_all(args[0], S[lo:hi], zc[lo:hi], *args[3:-1], out[lo:hi], work, iwork)
+
+    in_chunks(call, k, min_chunk)

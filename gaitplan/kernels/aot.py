@@ -101,8 +101,7 @@ def digest(model: str) -> str:
     CPU it is compiled for."""
     h = hashlib.sha256()
     h.update(cpu_key().encode() + b"\0")
-    for name in _SOURCES[model]:
-        h.update(name.encode() + b"\0" + (_HERE / name).read_bytes() + b"\0")
+    _hash_files(h, jit_sources(model))
     for dist in ("numba", "llvmlite"):
         h.update(_release(dist) + b"\0")
     parts = (np.__version__, sys.version, platform.machine(), sysconfig.get_platform())
@@ -135,9 +134,7 @@ def key_jit_cache(namespace: dict, sources) -> None:
     if not caches:
         return
     h = hashlib.sha256()
-    for path in sources:
-        path = Path(path)
-        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    _hash_files(h, sources)
     key = h.hexdigest()
     stamp = Path(caches[0].cache_path) / f"{module}.sources.sha256"
     try:
@@ -154,6 +151,12 @@ def key_jit_cache(namespace: dict, sources) -> None:
         os.replace(tmp, stamp)
     except OSError:
         pass  # not kept: the next import flushes again (slower, never stale)
+
+
+def _hash_files(h, paths) -> None:
+    """Feed each file's name and contents to the hash ``h``."""
+    for path in map(Path, paths):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
 
 
 def jit_sources(model: str) -> list[Path]:

@@ -89,17 +89,7 @@ def score_batch(score_all, V, S, zc, params, regen, n_samples, gc_only, out) -> 
     are computed.
 
     The candidates are scored on :func:`gaitplan.kernels.threads` threads, in chunks of at
-    least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.in_chunks`).
+    least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.score_in_chunks`).
     """
-    k = len(S) if hasattr(S, "__len__") else 1  # (the kernel's entry refuses a non-array)
-    size, isize = scratch_sizes(n_samples)
-
-    def call(lo: int, hi: int) -> None:
-        work, iwork = np.zeros(size), np.zeros(isize, dtype=np.int64)
-        if hi - lo == k:
-            score_all(V, S, zc, params, regen, n_samples, gc_only, out, work, iwork)
-        else:
-            score_all(V, S[lo:hi], zc[lo:hi], params, regen, n_samples, gc_only, out[lo:hi],
-                      work, iwork)  # fmt: skip
-
-    kernels.in_chunks(call, k, MIN_CHUNK)
+    args = (V, S, zc, params, regen, n_samples, gc_only, out)
+    kernels.score_in_chunks(score_all, args, scratch_sizes(n_samples), MIN_CHUNK)

@@ -9,8 +9,6 @@ imported. The kernel reads these constants as numba globals (see
 
 from __future__ import annotations
 
-import numpy as np
-
 from gaitplan import kernels
 from gaitplan.kernels.paper_layout import (
     _N_BOUND,
@@ -113,17 +111,7 @@ def score_batch(score_all, *args) -> None:
     OK (motion), PRUNED (GC fails), UNREACHABLE (GC holds, the placement fails), STOPPED,
     OUT_OF_RANGE, INVALID or BRANCH (the numpy path handles those three). With ``gc_only``
     only GC. The candidates are scored on :func:`gaitplan.kernels.threads` threads, in
-    chunks of at least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.in_chunks`).
+    chunks of at least :data:`MIN_CHUNK` (:func:`gaitplan.kernels.score_in_chunks`).
     """
-    size, isize = scratch_sizes(args[_ARG_N_SAMPLES], args[_ARG_JP].shape[1])
-    V, S, zc, out = args[0], args[1], args[2], args[-1]
-    k = len(S) if hasattr(S, "__len__") else 1  # (the kernel's entry refuses a non-array)
-
-    def call(lo: int, hi: int) -> None:
-        work, iwork = np.zeros(size), np.zeros(isize, dtype=np.int64)
-        if hi - lo == k:
-            score_all(*args, work, iwork)
-        else:
-            score_all(V, S[lo:hi], zc[lo:hi], *args[3:-1], out[lo:hi], work, iwork)
-
-    kernels.in_chunks(call, k, MIN_CHUNK)
+    sizes = scratch_sizes(args[_ARG_N_SAMPLES], args[_ARG_JP].shape[1])
+    kernels.score_in_chunks(score_all, args, sizes, MIN_CHUNK)

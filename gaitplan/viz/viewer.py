@@ -455,8 +455,8 @@ def draw_walk(
         model: "physical" (the walk's COM is the whole body's) or "paper" (the trunk's),
             see :func:`frames`.
     """
-    ma = import_meshcat().animation
-    mg = import_meshcat().geometry
+    meshcat = import_meshcat()
+    ma, mg = meshcat.animation, meshcat.geometry
     import pinocchio as pin
 
     if show_robot and visual is None:
