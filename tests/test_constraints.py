@@ -24,6 +24,7 @@ from gaitplan.scoring.constraints import (
     JointPositionLimit,
     worst_over_step,
 )
+from gaitplan.scoring.constraints.base import TOLERANCE
 from gaitplan.scoring.constraints.friction import friction
 from gaitplan.scoring.constraints.yaw import yaw_moment, yaw_moment_values
 from gaitplan.scoring.constraints.zmp import zmp_stability
@@ -216,13 +217,14 @@ def test_batch_results_equal_single_results():
 @settings(max_examples=25, deadline=None)
 @given(st.lists(st.floats(0.0, 1.0), min_size=2, max_size=40), st.floats(0.1, 1.0))
 def test_worst_over_step_takes_the_maximum(value, limit):
-    """worst = max of the values, time of that sample, ok iff worst <= limit, margin the slack
+    """worst = max of the values, time of that sample, ok iff worst <= limit within the
+    verdicts' tolerance (1e-9: hypothesis found 1.0 against a limit of 1 - 1e-16), margin the slack
     over the scale; (1, N) with single=True gives floats/bool, (K, N) gives (K,) arrays."""
     value = np.array(value)
     t = np.linspace(-0.5, 0.5, value.size)
     res = worst_over_step("x", value[None], t, limit, scale=2.0, single=True)
     assert res.name == "x" and res.worst == value.max() and res.time == t[np.argmax(value)]
-    assert res.ok == (value.max() <= limit) and isinstance(res.ok, bool)
+    assert res.ok == (value.max() <= limit + TOLERANCE) and isinstance(res.ok, bool)
     assert res.margin == pytest.approx((limit - value.max()) / 2.0, abs=1e-15)
     two = worst_over_step("x", np.vstack([value, value[::-1]]), np.vstack([t, t]), limit)
     assert two.worst.shape == (2,) and np.all(two.worst == value.max())
