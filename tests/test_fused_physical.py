@@ -134,6 +134,37 @@ def test_a_lone_candidate_scores_as_in_a_batch(problems):
                 assert alone.worst[n][0] == pytest.approx(batch.worst[n][k], abs=1e-14, nan_ok=True)
 
 
+@pytest.mark.parametrize(
+    ("robot", "speed"), [("anthropometric", 0.8), ("talos", 0.3), ("talos", 1.0)]
+)
+def test_the_lanes_pass_equals_the_scalar_pass_to_the_bit(problems, robot, speed):
+    """The whole-body pass run four candidates at a time in SIMD lanes (physical_lanes) gives
+    every output of the scalar pass that a lone candidate takes, to the bit: MSR, energy,
+    status and every worst value and time; over a sample with pruned and moving candidates
+    (more than one group of four, and a last group of fewer), with every pass to its end and
+    with the passes cut short at the first violation (lanes ending at other samples)."""
+    from gaitplan.kernels import physical_lanes
+
+    layout = fused.physical_layout
+    problem = problems[robot]
+    inputs = fused_inputs(problem)
+    jp = inputs.arrays[layout._ARG_JP - 3]  # (after V, S, z_c)
+    assert physical_lanes.eligible(inputs.arrays[1], jp.shape[1])
+    S, z = _sample(problem, 24, seed=int(10 * speed))
+    status = {}
+    for stop in (inputs.never_stop, inputs.stop_when_infeasible):
+        batch = fused._run_physical(inputs, speed, S, z, False, stop)
+        alone = np.vstack(
+            [fused._run_physical(inputs, speed, S[k : k + 1], z[k : k + 1], False, stop)
+             for k in range(len(S))]
+        )  # fmt: skip
+        np.testing.assert_array_equal(batch, alone)
+        status[stop is inputs.never_stop] = batch[:, layout.STATUS]
+    moving = (status[True] == layout.OK).sum()
+    assert moving > physical_lanes.LANES, status
+    assert (status[False] == layout.STOPPED).any(), status
+
+
 def test_the_general_chain_equals_the_canonical_one(problems):
     """The kernel's general forward kinematics (any fixed joint rotations and axes) and its
     shortcut for the canonical closed-form chain give the same scores on Talos."""

@@ -58,7 +58,15 @@ SIGNATURES = {"paper": paper_layout.ARGUMENTS, "physical": physical_layout.ARGUM
 #: The source files each kernel's compiled code depends on (in gaitplan/kernels).
 _SOURCES = {
     "paper": ("paper.py", "paper_layout.py", "aot.py"),
-    "physical": ("physical.py", "physical_layout.py", "paper.py", "paper_layout.py", "aot.py"),
+    "physical": (
+        "physical.py",
+        "physical_common.py",
+        "physical_lanes.py",
+        "physical_layout.py",
+        "paper.py",
+        "paper_layout.py",
+        "aot.py",
+    ),
 }
 _HERE = Path(__file__).resolve().parent
 _BUILDING = threading.Lock()

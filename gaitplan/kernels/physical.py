@@ -54,6 +54,12 @@ about 3x the whole kernel's time). So is the loop over the candidates
 the reference counting of the calls it makes per sample cost another 15 % of the
 kernel. Nothing compiled here allocates or counts references.
 
+Where a batch has at least four candidates and the legs allow it (both of the canonical
+chain, with mass, knees that do not bend backward, 12 joints: Talos, the anthropometric
+variant), the whole-body pass runs in :mod:`gaitplan.kernels.physical_lanes`, four
+candidates at a time in SIMD lanes, with the same outputs to the bit; the candidates that
+reach it are queued there as they come.
+
 The pattern helpers are inlined from :mod:`gaitplan.kernels.paper`. numba's disk cache
 of this module, keyed by this file alone, would not see edits to that one: at import,
 :func:`gaitplan.kernels.aot.key_jit_cache` flushes it where any file this module compiles
@@ -68,6 +74,74 @@ import numba as nb
 import numpy as np
 
 from gaitplan.kernels import aot, paper
+from gaitplan.kernels import physical_lanes as lanes
+from gaitplan.kernels.physical_common import (
+    _COM_MAX_ITER,
+    _COM_TOL,
+    _QD_TOL,
+    J_EFFORT,
+    J_ETA,
+    J_FV,
+    J_ICONT,
+    J_IPEAK,
+    J_JM,
+    J_KB,
+    J_KT,
+    J_LOWER,
+    J_N,
+    J_OMEGA,
+    J_RA,
+    J_TC,
+    J_U,
+    J_UPPER,
+    J_VEL,
+    L_ANKLE,
+    L_BACKWARD,
+    L_CANONICAL,
+    L_CF_ANKLE,
+    L_CF_HIP,
+    L_GC_OFF,
+    L_HIP,
+    L_L1,
+    L_L2,
+    L_MASS,
+    L_SIGNS,
+    L_SOLE,
+    R_BRAKE,
+    R_EFFORT,
+    R_IPEAK,
+    R_KT,
+    R_MOTOR,
+    R_OMEGA,
+    R_U,
+    R_VEL,
+    S_BODY_MASS,
+    S_C,
+    S_DSP,
+    S_EA,
+    S_EB,
+    S_EPS,
+    S_G,
+    S_GC_HI,
+    S_GC_LIMIT,
+    S_GC_LO,
+    S_HX,
+    S_HY,
+    S_MASS,
+    S_REF_COM,
+    S_TOL,
+    S_UPPER_COM,
+    S_UPPER_MASS,
+    S_W,
+    _better,
+    _cross,
+    _link_sc,
+    _phase,
+    _rxry,
+    _state,
+    _swing,
+    _zmp_distance,
+)
 from gaitplan.kernels.physical_layout import (
     BRANCH,
     CONTACT_FRICTION,
@@ -99,61 +173,6 @@ from gaitplan.kernels.physical_layout import (
     ZMP,
 )
 
-#: Indices of the scalars (``scal``).
-(
-    S_W,
-    S_C,
-    S_DSP,
-    S_G,
-    S_EA,
-    S_EB,
-    S_HX,
-    S_HY,
-    S_MASS,
-    S_BODY_MASS,
-    S_UPPER_MASS,
-    S_UPPER_COM,  # 3
-) = (*range(11), 11)
-S_REF_COM = 14  # 3
-S_GC_LO, S_GC_HI, S_GC_LIMIT, S_TOL, S_EPS = 17, 18, 19, 20, 21
-N_SCAL = 22
-#: Indices of a leg's geometry (``legf``, one row per leg).
-L_GC_OFF = 0  # 3: ankle + com_offset - hip (joint origins), the analytic reach
-L_CF_HIP = 3  # 3: where the hip axes meet, trunk frame
-L_CF_ANKLE = 6  # 3: where the ankle axes meet, sole frame
-L_L1, L_L2 = 9, 10
-L_SIGNS = 11  # 6
-L_SOLE = 17  # 3: sole centre in the last joint's frame
-L_HIP = 20  # 3: the hip joint origin (leg.hip), trunk frame
-L_ANKLE = 23  # 3: leg.ankle, sole frame
-L_MASS = 26  # the leg's mass
-L_CANONICAL = 27  # 1: the chain of _fk_canonical
-L_BACKWARD = 28  # 1: the IK may take the knee-backward branch (kinematics.py)
-N_LEGF = 29
-#: Per-joint parameters (``jp``, one row each, columns in joint order).
-(
-    J_N,
-    J_ETA,
-    J_JM,
-    J_TC,
-    J_FV,
-    J_KT,
-    J_RA,
-    J_KB,
-    J_LOWER,
-    J_UPPER,
-    J_VEL,
-    J_EFFORT,
-    J_OMEGA,
-    J_U,
-    J_IPEAK,
-    J_ICONT,
-) = range(16)
-N_JP = 16
-
-_COM_TOL = 1e-11  # [m], the placement's convergence (numpy: 0.01 COM_TOLERANCE)
-_COM_MAX_ITER = 30
-_QD_TOL = 1e-9  # [rad/s], drive.QD_TOLERANCE
 _N_BRACKET = paper._N_BRACKET
 
 
@@ -178,16 +197,6 @@ def _setup(V, S, zc, W, dsp_ratio, grav, ea, eb, tab, bnd):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _state(tab, om, t, seg, out):
-    paper._state(tab, om, t, seg, out)
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _swing(S, C, t_ss, t, phase, out):
-    paper._swing(S, C, t_ss, t, phase, out)
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _grid(bnd, n, t, seg):
     paper._grid(bnd, n, t, seg)
 
@@ -195,35 +204,6 @@ def _grid(bnd, n, t, seg):
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res):
     paper._reach(tab, T, om, S, C, t_ss, zc, tg, sg, soles, offs, st, sw, fgg, res)
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _phase(seg):
-    return paper._phase(seg)
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _zmp_distance(p, q, ph, S, W, hx, hy):
-    """Signed distance of the ZMP (p, q) outside its region in phase ph (model/azr.py)."""
-    if ph == 1:
-        return paper._box_sdf(p, q - 0.5 * W, hx, hy)
-    return paper._hull_sdf(-p if ph == 2 else p, q, S, W, hx, hy)
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _better(worst, when, v, t):
-    """(worst, time) after a sample of value v at t: np.argmax's first maximum, NaN first.
-    Inlined, as the per-sample helpers below: it runs for every judged kind at every sample."""
-    if math.isnan(worst):
-        return worst, when
-    if math.isnan(v) or v > worst:
-        return v, t
-    return worst, when
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _cross(a0, a1, a2, b0, b1, b2):
-    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -348,14 +328,6 @@ def _link_coms(leg, com, R, p, c):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _rxry(s2, c2, sb, cb, v0, v1, v2):
-    """Rx(t2) Ry(b) v from the sines and cosines (b = 0: sb = 0, cb = 1, Rx(t2) v)."""
-    u0 = cb * v0 + sb * v2
-    u2 = cb * v2 - sb * v0
-    return u0, c2 * v1 - s2 * u2, s2 * v1 + c2 * u2
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _put_rxry(R, i, s2, c2, sb, cb):
     """R[i] = Rx(t2) Ry(b), every entry written."""
     R[i, 0, 0] = cb
@@ -380,17 +352,6 @@ def _canonical_sc(sc):
     s4 = sc[0, 3]
     c4 = sc[1, 3]
     return s2, c2, s3, c3, s3 * c4 + c3 * s4, c3 * c4 - s3 * s4
-
-
-@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-def _link_sc(i, s2, c2, s3, c3, s34, c34):
-    """Link i's rotation Rx(t2 if 1 <= i <= 4 else 0) Ry(b_i) as (s_x, c_x, s_b, c_b), b_i
-    theta3 for link 2, theta3 + theta4 for link 3, else 0 (:func:`_canonical_sc`)."""
-    sx = s2 if 1 <= i <= 4 else 0.0
-    cx = c2 if 1 <= i <= 4 else 1.0
-    sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
-    cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
-    return sx, cx, sb, cb
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -1025,13 +986,6 @@ def _dynamics(
     return F0, F1, F2, M0, M1, M2
 
 
-#: Rows of the per-joint reciprocals (``jr``): 1 / (n eta_g) (motoring), eta_g / n
-#: (braking), 1 / K_t, and 1 / limit of the velocity, effort, motor speed, voltage and
-#: peak current limits (0 where a joint has none: its utilisation reads 0, below any
-#: joint's with the limit, of which the fused path requires one).
-R_MOTOR, R_BRAKE, R_KT, R_VEL, R_EFFORT, R_OMEGA, R_U, R_IPEAK = range(N_JR)
-
-
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _reciprocals(jp, jr):
     """jr (N_JR, J) from the per-joint parameters jp (module constants R_*)."""
@@ -1215,11 +1169,25 @@ def _score_all(
     i_prev, at = paper._view(work, at, (nj,))
     isq, at = paper._view(work, at, (nj,))
     jr, at = paper._view(work, at, (N_JR, nj))
+    # the lanes' pass (physical_lanes), where the legs allow it and a batch has company
+    LN = lanes.LANES
+    XL, at = paper._view(work, at, (lanes.N_ROWS * LN,))
+    gtab, at = paper._view(work, at, (LN, 9, _N_SEG))
+    gts, at = paper._view(work, at, (LN, n))
+    gss, iat = paper._view(iwork, iat, (LN, n))
+    gcand, at = paper._view(work, at, (LN, lanes.N_GCAND))
+    glane, at = paper._view(work, at, (LN, lanes.N_LANE))
+    gst, at = paper._view(work, at, (8,))
+    gsw, at = paper._view(work, at, (6,))
     if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
         for k in range(S.shape[0]):
             out[k, STATUS] = INVALID
         return
     _reciprocals(jp, jr)
+    use_lanes = S.shape[0] >= LN and lanes.eligible(legf, nj)
+    if use_lanes:
+        lanes.fill_params(XL, scal, legf, pos, lcom, lmass, linertia, cols, jp, jr)
+    queued = 0
     st = sts[0]  # scratch state (the reach, WB_GEOMETRY) until the pattern's pass fills sts
     soles[0, 1] = 0.5 * W
     soles[1, 1] = -0.5 * W
@@ -1334,6 +1302,26 @@ def _score_all(
             continue
         if may_stop and (zmp_w > stop[ZMP] or fr_w > stop[FRICTION] or yaw_w > stop[YAW]):
             out[k, STATUS] = STOPPED
+            continue
+        if use_lanes:  # queued for the lanes' pass, LANES candidates at a time
+            g = queued
+            for r in range(9):
+                for c in range(_N_SEG):
+                    gtab[g, r, c] = tab[r, c]
+            for i in range(n):
+                gts[g, i] = ts[i]
+                gss[g, i] = ss[i]
+            gcand[g, lanes.G_K] = k
+            gcand[g, lanes.G_S] = s
+            gcand[g, lanes.G_Z] = z
+            gcand[g, lanes.G_OM] = om
+            gcand[g, lanes.G_TSS] = t_ss
+            gcand[g, lanes.G_INV] = inv
+            queued += 1
+            if queued == LN:
+                lanes.body(XL, queued, gtab, gts, gss, gcand, glane, gst, gsw, cols, need, stop,
+                           may_stop, regen, n, out)  # fmt: skip
+                queued = 0
             continue
         # The whole body, sample by sample.
         mbz_w = cf_w = cy_w = -np.inf
@@ -1525,6 +1513,9 @@ def _score_all(
                     u_rms = max(u_rms, math.sqrt(0.5 * isq[col] / dur) / jp[J_ICONT, col])
             out[k, WORST + RMS_CURRENT] = u_rms
             out[k, TIME + RMS_CURRENT] = ts[0]
+    if queued > 0:
+        lanes.body(XL, queued, gtab, gts, gss, gcand, glane, gst, gsw, cols, need, stop, may_stop,
+                   regen, n, out)  # fmt: skip
 
 
 # numba keys each function's disk cache by this file alone: flush it where a file this module

@@ -21,9 +21,10 @@ from gaitplan.kernels.paper_layout import (
     sample_counts,
 )
 
-#: Candidates a thread scores at least (:func:`score_batch`): a Talos candidate takes about
-#: 0.2 ms here, the hand-over of a chunk to a thread and the wait for it 0.1-0.2 ms.
-MIN_CHUNK = 4
+#: Candidates a thread scores at least (:func:`score_batch`): two groups of the lanes' pass
+#: (LANES below); a Talos candidate takes about 0.07-0.1 ms here in a batch, the hand-over of
+#: a chunk to a thread and the wait for it 0.1-0.2 ms.
+MIN_CHUNK = 8
 #: Status codes of a candidate (OUT_OF_RANGE and above: the numpy pipeline scores it;
 #: STOPPED: a value passed its threshold in ``stop``, the pass was cut short).
 OK, PRUNED, UNREACHABLE, STOPPED, OUT_OF_RANGE, INVALID, BRANCH = 0, 1, 2, 3, 4, 5, 6
@@ -80,11 +81,17 @@ _NAMES = [name for name, _, _ in ARGUMENTS]
 _ARG_JP, _ARG_N_SAMPLES = _NAMES.index("jp"), _NAMES.index("n_samples")
 
 
+#: The lanes' pass (physical_lanes): candidates at a time, rows of its array X, columns of
+#: a queued candidate and of a lane's state (physical_lanes checks these at import).
+LANES, LANE_ROWS, LANE_GCAND, LANE_STATE = 4, 1191, 6, 33
+
+
 def scratch_sizes(n_samples: int, n_joints: int) -> tuple[int, int]:
     """The floats and the integers of the kernel's scratch (``work``, ``iwork``)."""
     n, nbk = sample_counts(n_samples)
     floats = _WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * n_joints
-    return floats, n + nbk
+    lanes = LANES * (LANE_ROWS + 9 * _N_SEG + n + LANE_GCAND + LANE_STATE) + 14
+    return floats + lanes, n + nbk + LANES * n
 
 
 def score_batch(score_all, *args) -> None:

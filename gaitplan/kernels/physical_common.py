@@ -1,0 +1,138 @@
+"""What the physical kernel's two whole-body passes share: the indices of its packed
+inputs, its tolerances and the small compiled helpers of the scalar pass
+(:mod:`gaitplan.kernels.physical`) and of the lanes' pass
+(:mod:`gaitplan.kernels.physical_lanes`), which both import this module.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+from gaitplan.kernels import aot, paper
+from gaitplan.kernels.physical_layout import N_JR
+
+#: Indices of the scalars (``scal``).
+(
+    S_W,
+    S_C,
+    S_DSP,
+    S_G,
+    S_EA,
+    S_EB,
+    S_HX,
+    S_HY,
+    S_MASS,
+    S_BODY_MASS,
+    S_UPPER_MASS,
+    S_UPPER_COM,  # 3
+) = (*range(11), 11)
+S_REF_COM = 14  # 3
+S_GC_LO, S_GC_HI, S_GC_LIMIT, S_TOL, S_EPS = 17, 18, 19, 20, 21
+N_SCAL = 22
+#: Indices of a leg's geometry (``legf``, one row per leg).
+L_GC_OFF = 0  # 3: ankle + com_offset - hip (joint origins), the analytic reach
+L_CF_HIP = 3  # 3: where the hip axes meet, trunk frame
+L_CF_ANKLE = 6  # 3: where the ankle axes meet, sole frame
+L_L1, L_L2 = 9, 10
+L_SIGNS = 11  # 6
+L_SOLE = 17  # 3: sole centre in the last joint's frame
+L_HIP = 20  # 3: the hip joint origin (leg.hip), trunk frame
+L_ANKLE = 23  # 3: leg.ankle, sole frame
+L_MASS = 26  # the leg's mass
+L_CANONICAL = 27  # 1: the chain of _fk_canonical
+L_BACKWARD = 28  # 1: the IK may take the knee-backward branch (kinematics.py)
+N_LEGF = 29
+#: Per-joint parameters (``jp``, one row each, columns in joint order).
+(
+    J_N,
+    J_ETA,
+    J_JM,
+    J_TC,
+    J_FV,
+    J_KT,
+    J_RA,
+    J_KB,
+    J_LOWER,
+    J_UPPER,
+    J_VEL,
+    J_EFFORT,
+    J_OMEGA,
+    J_U,
+    J_IPEAK,
+    J_ICONT,
+) = range(16)
+N_JP = 16
+
+_COM_TOL = 1e-11  # [m], the placement's convergence (numpy: 0.01 COM_TOLERANCE)
+_COM_MAX_ITER = 30
+_QD_TOL = 1e-9  # [rad/s], drive.QD_TOLERANCE
+
+#: Rows of the per-joint reciprocals (``jr``): 1 / (n eta_g) (motoring), eta_g / n
+#: (braking), 1 / K_t, and 1 / limit of the velocity, effort, motor speed, voltage and
+#: peak current limits (0 where a joint has none: its utilisation reads 0, below any
+#: joint's with the limit, of which the fused path requires one).
+R_MOTOR, R_BRAKE, R_KT, R_VEL, R_EFFORT, R_OMEGA, R_U, R_IPEAK = range(N_JR)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _phase(seg):
+    return paper._phase(seg)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _state(tab, om, t, seg, out):
+    paper._state(tab, om, t, seg, out)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _swing(S, C, t_ss, t, phase, out):
+    paper._swing(S, C, t_ss, t, phase, out)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _zmp_distance(p, q, ph, S, W, hx, hy):
+    """Signed distance of the ZMP (p, q) outside its region in phase ph (model/azr.py)."""
+    if ph == 1:
+        return paper._box_sdf(p, q - 0.5 * W, hx, hy)
+    return paper._hull_sdf(-p if ph == 2 else p, q, S, W, hx, hy)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _better(worst, when, v, t):
+    """(worst, time) after a sample of value v at t: np.argmax's first maximum, NaN first.
+    Inlined, as the per-sample helpers below: it runs for every judged kind at every sample."""
+    if math.isnan(worst):
+        return worst, when
+    if math.isnan(v) or v > worst:
+        return v, t
+    return worst, when
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _rxry(s2, c2, sb, cb, v0, v1, v2):
+    """Rx(t2) Ry(b) v from the sines and cosines (b = 0: sb = 0, cb = 1, Rx(t2) v)."""
+    u0 = cb * v0 + sb * v2
+    u2 = cb * v2 - sb * v0
+    return u0, c2 * v1 - s2 * u2, s2 * v1 + c2 * u2
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _link_sc(i, s2, c2, s3, c3, s34, c34):
+    """Link i's rotation Rx(t2 if 1 <= i <= 4 else 0) Ry(b_i) as (s_x, c_x, s_b, c_b), b_i
+    theta3 for link 2, theta3 + theta4 for link 3, else 0 (:func:`_canonical_sc`)."""
+    sx = s2 if 1 <= i <= 4 else 0.0
+    cx = c2 if 1 <= i <= 4 else 1.0
+    sb = s3 if i == 2 else (s34 if i == 3 else 0.0)
+    cb = c3 if i == 2 else (c34 if i == 3 else 1.0)
+    return sx, cx, sb, cb
+
+
+# numba keys each function's disk cache by this file alone (aot.key_jit_cache).
+aot.key_jit_cache(globals(), aot.jit_sources("physical"))
