@@ -243,3 +243,43 @@ def test_a_pass_cut_short_at_the_first_violation_gives_the_full_passs_verdict(
     out = fused._run_physical(inputs, speed, S, z, False, inputs.stop_when_infeasible)
     stopped = out[:, fused.physical_layout.STATUS] == fused.physical_layout.STOPPED
     assert stopped.any() and not full.feasible[stopped].any()
+
+
+def test_the_kernels_atan2_and_acos_are_within_two_ulp_of_libms():
+    """The branch-free atan2 and acos that give both whole-body passes their joint angles
+    (physical_common._atan2, _acos) against numpy's (libm's) over every octant, magnitudes
+    from 1e-30 to 1e30, the axes, the octant boundaries and the reduction's threshold, and
+    acos near -1 and 1 (where 1 - c^2 loses digits unless formed as (1 - c)(1 + c))."""
+    import numba as nb
+
+    from gaitplan.kernels.physical_common import _acos, _atan2
+
+    @nb.njit
+    def both(y, x, c):
+        a = np.empty_like(y)
+        b = np.empty_like(c)
+        for i in range(y.size):
+            a[i] = _atan2(y[i], x[i])
+        for i in range(c.size):
+            b[i] = _acos(c[i])
+        return a, b
+
+    rng = np.random.default_rng(7)
+    n = 200_000
+    ang = rng.uniform(-np.pi, np.pi, n)
+    rad = 10.0 ** rng.uniform(-30, 30, n)
+    t = np.tan(np.pi / 8)
+    edge = [(0.0, 1.0), (-0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0)]
+    edge += [(s * a, u * b) for s in (1, -1) for u in (1, -1)
+             for a, b in [(1, 1), (0.66, 1), (1, 0.66), (np.nextafter(0.66, 1), 1), (t, 1),
+                          (1e-300, 1), (1, 1e-300)]]  # fmt: skip
+    y = np.concatenate([rad * np.sin(ang), [e[0] for e in edge]])
+    x = np.concatenate([rad * np.cos(ang), [e[1] for e in edge]])
+    ends = 10.0 ** rng.uniform(-17, 0, n)
+    c = np.concatenate([rng.uniform(-1, 1, n), 1 - ends, ends - 1, [-1.0, 0.0, 1.0]])
+    a, b = both(y, x, c)
+    for got, want in ((a, np.arctan2(y, x)), (b, np.arccos(c))):
+        ulp = np.spacing(np.abs(want))
+        assert np.all(np.abs(got - want) <= 2 * ulp), np.max(np.abs(got - want) / ulp)
+        np.testing.assert_array_equal(np.signbit(got), np.signbit(want))
+    assert np.isnan(both(np.array([np.nan]), np.array([1.0]), np.array([1.5]))).all()

@@ -133,6 +133,8 @@ from gaitplan.kernels.physical_common import (
     S_UPPER_COM,
     S_UPPER_MASS,
     S_W,
+    _acos,
+    _atan2,
     _better,
     _cross,
     _link_sc,
@@ -1439,9 +1441,9 @@ def _score_all(
                     X = sc[leg, 2, 0]
                     Y = sc[leg, 2, 1]
                     c4 = sc[leg, 2, 2]
-                    th2 = math.atan2(sc[leg, 0, 1], sc[leg, 1, 1])
-                    th3 = math.atan2(Y, X)
-                    th4 = math.acos(c4)
+                    th2 = _atan2(sc[leg, 0, 1], sc[leg, 1, 1])
+                    th3 = _atan2(Y, X)
+                    th4 = _acos(c4)
                     sg_ = legf[leg, L_SIGNS : L_SIGNS + 6]
                     qang[leg, 0] = 0.0
                     qang[leg, 1] = sg_[1] * th2

@@ -134,5 +134,59 @@ def _link_sc(i, s2, c2, s3, c3, s34, c34):
     return sx, cx, sb, cb
 
 
+#: Cephes' atan on |u| <= 0.66: atan(u) = u + u z P(z) / Q(z), z = u^2 (Q monic).
+_ATAN_P = (
+    -8.750608600031904122785e-1,
+    -1.615753718733365076637e1,
+    -7.500855792314704667340e1,
+    -1.228866684490136173410e2,
+    -6.485021904942025371773e1,
+)
+_ATAN_Q = (
+    2.485846490142306297962e1,
+    1.650270098316988542046e2,
+    4.328810604912902668951e2,
+    4.853903996359136964868e2,
+    1.945506571482613964425e2,
+)
+_PI_LO = 1.2246467991473532e-16  # pi - float(pi)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+def _atan2(y, x):
+    """atan2(y, x) within 2 ulp of libm's for finite (y, x), 0 at (0, 0), NaN for a NaN,
+    with no branch LLVM cannot make a select: both passes take the joint angles from it,
+    so the lanes' pass computes them four at a time (libm's atan2 is a call per lane).
+
+    Reduced to a = min / max of |x|, |y| in [0, 1], then to |u| <= 0.66 by
+    atan(a) = pi/4 + atan((a - 1) / (a + 1)) above 0.66 (Cephes' atan), and back through
+    the octant: pi/2 - r where |y| > |x|, pi - r where x < 0, the sign of y."""
+    P0, P1, P2, P3, P4 = _ATAN_P
+    Q0, Q1, Q2, Q3, Q4 = _ATAN_Q
+    ax = abs(x)
+    ay = abs(y)
+    swap = ay > ax
+    num = ax if swap else ay
+    den = ay if swap else ax
+    a = num / den if den > 0.0 else num
+    red = a > 0.66
+    u = (a - 1.0) / (a + 1.0) if red else a
+    z = u * u
+    p = (((P0 * z + P1) * z + P2) * z + P3) * z + P4
+    q = ((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4
+    r = u * (z * p / q) + u
+    r = 0.25 * math.pi + (r + 0.25 * _PI_LO) if red else r
+    r = 0.5 * math.pi - (r - 0.5 * _PI_LO) if swap else r
+    r = math.pi - (r - _PI_LO) if x < 0.0 else r
+    return math.copysign(r, y)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, forceinline=True)
+def _acos(c):
+    """acos(c) within 2 ulp of libm's on [-1, 1] (NaN outside) as :func:`_atan2` of
+    (sqrt((1 - c)(1 + c)), c): 1 - c and 1 + c are exact near the ends."""
+    return _atan2(math.sqrt((1.0 - c) * (1.0 + c)), c)
+
+
 # numba keys each function's disk cache by this file alone (aot.key_jit_cache).
 aot.key_jit_cache(globals(), aot.jit_sources("physical"))

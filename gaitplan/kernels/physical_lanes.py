@@ -78,6 +78,8 @@ from gaitplan.kernels.physical_common import (
     S_UPPER_COM,
     S_UPPER_MASS,
     S_W,
+    _acos,
+    _atan2,
     _better,
     _cross,
     _link_sc,
@@ -129,6 +131,7 @@ P_MASS = _rows(12)  # + leg * 6 + i
 P_INER = _rows(108)  # + (leg * 6 + i) * 9 + a * 3 + b
 P_JP = _rows(12 * N_JP)  # + (leg * 6 + j) * N_JP + J_*
 P_JR = _rows(12 * N_JR)  # + (leg * 6 + j) * N_JR + R_*
+P_LIM = _rows(12)  # + leg * 6 + j: 1 where the joint has a finite position limit
 N_PARAM = _at
 X_ST = _rows(8)  # the pattern's state (x, y, xd, yd, xdd, ydd, p, q)
 X_CP = _rows(3)  # c_plan
@@ -165,6 +168,7 @@ X_ISQ = _rows(12)  # + leg * 6 + j
 X_IPR = _rows(12)
 X_DT = _rows(1)  # the step since the sample before
 X_I0 = _rows(1)  # 1 after the first sample (the currents' integral starts there)
+X_UPOS = _rows(1)  # the position limits' utilisation (the largest excess of a limit)
 N_ROWS = _at
 del _at
 
@@ -205,6 +209,8 @@ def fill_params(X, scal, legf, pos, lcom, lmass, linertia, cols, jp, jr):
                     X[(P_JP + (leg * 6 + i) * N_JP + r) * LANES + ln] = jp[r, col]
                 for r in range(N_JR):
                     X[(P_JR + (leg * 6 + i) * N_JR + r) * LANES + ln] = jr[r, col]
+                limited = math.isfinite(jp[J_LOWER, col]) or math.isfinite(jp[J_UPPER, col])
+                X[(P_LIM + leg * 6 + i) * LANES + ln] = 1.0 if limited else 0.0
 
 
 # ---------------------------------------------------------------------------------------
@@ -1276,6 +1282,38 @@ def motion(X, L):
         _leg_drives(X, ln, 1)
 
 
+@nb.njit(**_INLINE)
+def _pos_joint(X, ln, leg, j, qa, u):
+    """physical._drives' position utilisation u after joint j of leg ``leg`` at angle qa."""
+    jp = P_JP + (leg * 6 + j) * N_JP
+    m = max(u, max(qa - X[(jp + J_UPPER) * LANES + ln], X[(jp + J_LOWER) * LANES + ln] - qa))
+    return m if X[(P_LIM + leg * 6 + j) * LANES + ln] > 0.0 else u
+
+
+@nb.njit(**_INLINE)
+def _pos_leg(X, ln, leg, u):
+    """A leg's joint angles (physical._score_all's, from the sc rows) into u."""
+    sc = X_SC + leg * 18
+    th2 = _atan2(X[(sc + 1) * LANES + ln], X[(sc + 7) * LANES + ln])
+    th3 = _atan2(X[(sc + 13) * LANES + ln], X[(sc + 12) * LANES + ln])
+    th4 = _acos(X[(sc + 14) * LANES + ln])
+    sg = P_LEGF + leg * N_LEGF + L_SIGNS
+    u = _pos_joint(X, ln, leg, 0, 0.0, u)
+    u = _pos_joint(X, ln, leg, 1, X[(sg + 1) * LANES + ln] * th2, u)
+    u = _pos_joint(X, ln, leg, 2, X[(sg + 2) * LANES + ln] * th3, u)
+    u = _pos_joint(X, ln, leg, 3, X[(sg + 3) * LANES + ln] * th4, u)
+    u = _pos_joint(X, ln, leg, 4, X[(sg + 4) * LANES + ln] * -(th3 + th4), u)
+    return _pos_joint(X, ln, leg, 5, X[(sg + 5) * LANES + ln] * -th2, u)
+
+
+@nb.njit(**_JIT)
+def positions(X, L):
+    """The position limits' utilisation of every lane (X_UPOS), as physical._drives sums
+    it: leg by leg, joint by joint."""
+    for ln in range(L):
+        X[(X_UPOS) * LANES + ln] = _pos_leg(X, ln, 1, _pos_leg(X, ln, 0, -np.inf))
+
+
 @nb.njit(**_JIT)
 def step(X, L):
     """Newton's step in the lanes still iterating."""
@@ -1411,8 +1449,10 @@ def body(X, L, gtab, gts, gss, gcand, lane, st, sw, cols, need, stop, may_stop, 
             if not more:
                 break
             step(X, L)
-        # The motion, wrenches, torques and drives.
+        # The motion, wrenches, torques and drives; the joint angles' limits.
         motion(X, L)
+        if need[JOINT_POSITION]:
+            positions(X, L)
         # The constraints, the energy (per lane).
         alive = False
         for g in range(L):
@@ -1445,32 +1485,7 @@ def body(X, L, gtab, gts, gss, gcand, lane, st, sw, cols, need, stop, may_stop, 
             if need[CONTACT_YAW]:
                 v = max(abs(X[(X_WR + 5) * LANES + g]), abs(X[(X_WR + 11) * LANES + g]))
                 lane[g, C_CY], lane[g, C_CY + 1] = _better(lane[g, C_CY], lane[g, C_CY + 1], v, t)
-            u_pos = -np.inf
-            if need[JOINT_POSITION]:
-                for leg in range(2):
-                    sc = X_SC + leg * 18
-                    th2 = math.atan2(X[(sc + 1) * LANES + g], X[(sc + 7) * LANES + g])
-                    th3 = math.atan2(X[(sc + 13) * LANES + g], X[(sc + 12) * LANES + g])
-                    th4 = math.acos(X[(sc + 14) * LANES + g])
-                    sg = P_LEGF + leg * N_LEGF + L_SIGNS
-                    for j in range(6):
-                        if j == 0:
-                            qa = 0.0
-                        elif j == 1:
-                            qa = X[(sg + 1) * LANES + g] * th2
-                        elif j == 2:
-                            qa = X[(sg + 2) * LANES + g] * th3
-                        elif j == 3:
-                            qa = X[(sg + 3) * LANES + g] * th4
-                        elif j == 4:
-                            qa = X[(sg + 4) * LANES + g] * -(th3 + th4)
-                        else:
-                            qa = X[(sg + 5) * LANES + g] * -th2
-                        jp = P_JP + (leg * 6 + j) * N_JP
-                        lo_ = X[(jp + J_LOWER) * LANES + g]
-                        hi_ = X[(jp + J_UPPER) * LANES + g]
-                        if math.isfinite(lo_) or math.isfinite(hi_):
-                            u_pos = max(u_pos, max(qa - hi_, lo_ - qa))
+            u_pos = X[(X_UPOS) * LANES + g] if need[JOINT_POSITION] else -np.inf
             stopped = False
             for c in range(6):
                 if c == 0:

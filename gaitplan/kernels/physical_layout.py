@@ -83,7 +83,7 @@ _ARG_JP, _ARG_N_SAMPLES = _NAMES.index("jp"), _NAMES.index("n_samples")
 
 #: The lanes' pass (physical_lanes): candidates at a time, rows of its array X, columns of
 #: a queued candidate and of a lane's state (physical_lanes checks these at import).
-LANES, LANE_ROWS, LANE_GCAND, LANE_STATE = 4, 1191, 6, 33
+LANES, LANE_ROWS, LANE_GCAND, LANE_STATE = 4, 1204, 6, 33
 
 
 def scratch_sizes(n_samples: int, n_joints: int) -> tuple[int, int]:
