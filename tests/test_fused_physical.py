@@ -142,7 +142,8 @@ def test_the_lanes_pass_equals_the_scalar_pass_to_the_bit(problems, robot, speed
     every output of the scalar pass that a lone candidate takes, to the bit: MSR, energy,
     status and every worst value and time; over a sample with pruned and moving candidates
     (more than one group of four, and a last group of fewer), with every pass to its end and
-    with the passes cut short at the first violation (lanes ending at other samples)."""
+    with the passes cut short at the first violation (lanes ending at other samples), with and
+    without regeneration."""
     from gaitplan.kernels import physical_lanes
 
     layout = fused.physical_layout
@@ -152,10 +153,12 @@ def test_the_lanes_pass_equals_the_scalar_pass_to_the_bit(problems, robot, speed
     assert physical_lanes.eligible(inputs.arrays[1], jp.shape[1])
     S, z = _sample(problem, 24, seed=int(10 * speed))
     status = {}
-    for stop in (inputs.never_stop, inputs.stop_when_infeasible):
-        batch = fused._run_physical(inputs, speed, S, z, False, stop)
+    for stop, regeneration in [(inputs.never_stop, True), (inputs.stop_when_infeasible, True),
+                               (inputs.never_stop, False)]:  # fmt: skip
+        run = dataclasses.replace(inputs, regeneration=regeneration)
+        batch = fused._run_physical(run, speed, S, z, False, stop)
         alone = np.vstack(
-            [fused._run_physical(inputs, speed, S[k : k + 1], z[k : k + 1], False, stop)
+            [fused._run_physical(run, speed, S[k : k + 1], z[k : k + 1], False, stop)
              for k in range(len(S))]
         )  # fmt: skip
         np.testing.assert_array_equal(batch, alone)

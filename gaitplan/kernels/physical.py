@@ -1178,7 +1178,6 @@ def _score_all(
     gts, at = paper._view(work, at, (LN, n))
     gss, iat = paper._view(iwork, iat, (LN, n))
     gcand, at = paper._view(work, at, (LN, lanes.N_GCAND))
-    glane, at = paper._view(work, at, (LN, lanes.N_LANE))
     gst, at = paper._view(work, at, (8,))
     gsw, at = paper._view(work, at, (6,))
     if at > work.shape[0] or iat > iwork.shape[0]:  # score_batch's sizes: never
@@ -1321,7 +1320,7 @@ def _score_all(
             gcand[g, lanes.G_INV] = inv
             queued += 1
             if queued == LN:
-                lanes.body(XL, queued, gtab, gts, gss, gcand, glane, gst, gsw, cols, need, stop,
+                lanes.body(XL, queued, gtab, gts, gss, gcand, gst, gsw, cols, need, stop,
                            may_stop, regen, n, out)  # fmt: skip
                 queued = 0
             continue
@@ -1427,7 +1426,9 @@ def _score_all(
                 ratio = -np.inf
                 for leg in range(2):
                     fz = wrench[leg, 2]
-                    fxy = math.hypot(wrench[leg, 0], wrench[leg, 1])
+                    fx = wrench[leg, 0]
+                    fy = wrench[leg, 1]
+                    fxy = math.sqrt(fx * fx + fy * fy)
                     if fz != 0.0 or fxy != 0.0:
                         r_leg = fxy / fz if fz > 0.0 else np.inf
                     else:
@@ -1516,7 +1517,7 @@ def _score_all(
             out[k, WORST + RMS_CURRENT] = u_rms
             out[k, TIME + RMS_CURRENT] = ts[0]
     if queued > 0:
-        lanes.body(XL, queued, gtab, gts, gss, gcand, glane, gst, gsw, cols, need, stop, may_stop,
+        lanes.body(XL, queued, gtab, gts, gss, gcand, gst, gsw, cols, need, stop, may_stop,
                    regen, n, out)  # fmt: skip
 
 

@@ -80,7 +80,6 @@ from gaitplan.kernels.physical_common import (
     S_W,
     _acos,
     _atan2,
-    _better,
     _cross,
     _link_sc,
     _phase,
@@ -111,6 +110,26 @@ LANES = physical_layout.LANES
 _JIT = {"cache": True, "error_model": "numpy", "_nrt": False}
 _INLINE = {**_JIT, "forceinline": True}
 
+#: A lane's state between samples: rows X_LS + C_* of X.
+(
+    C_OFF,  # 3: the trunk's offset p_t - c at the sample before (the warm start)
+    C_RATE,  # 3: its rate there
+    C_ACC,  # 3: its acceleration there
+    C_T1,  # that sample's time
+    C_E,  # the energy's integral (twice)
+    C_SUP,  # the supply power at the sample before
+    C_TPREV,  # the time of the sample before
+    C_ALIVE,  # 1 while the candidate's pass goes on
+    C_STATUS,  # its status once ended (UNREACHABLE, STOPPED)
+    C_MBZ,  # 2: MB_ZMP's worst value and time
+    C_CF,  # 2: CONTACT_FRICTION's
+    C_CY,  # 2: CONTACT_YAW's
+    C_LIMW,  # 6: the limits' worst values (JOINT_POSITION .. CURRENT)
+    C_LIMT,  # 6: and times
+) = (0, 3, 6, 9, 10, 11, 12, 13, 14, 15, 17, 19, 21, 27)
+N_LANE = 33
+#: The time columns of MB_ZMP, CONTACT_FRICTION and CONTACT_YAW.
+C_MBZ_T, C_CF_T, C_CY_T = C_MBZ + 1, C_CF + 1, C_CY + 1
 # Rows of X. Parameters first (the same in every lane: loads of one array, no aliasing
 # for LLVM to rule out), then the state of the sample.
 _at = 0
@@ -169,6 +188,9 @@ X_IPR = _rows(12)
 X_DT = _rows(1)  # the step since the sample before
 X_I0 = _rows(1)  # 1 after the first sample (the currents' integral starts there)
 X_UPOS = _rows(1)  # the position limits' utilisation (the largest excess of a limit)
+X_T = _rows(1)  # the sample's time
+X_ZD = _rows(1)  # the ZMP's distance outside its region (MB_ZMP)
+X_LS = _rows(N_LANE)  # + C_*: the lane's state between samples
 N_ROWS = _at
 del _at
 
@@ -1324,45 +1346,131 @@ def step(X, L):
 # ---------------------------------------------------------------------------------------
 # The group's pass.
 
-#: Columns of a lane's scalar state (``lane``, one row a lane).
-(
-    C_OFF,  # 3: the trunk's offset p_t - c at the sample before (the warm start)
-    C_RATE,  # 3: its rate there
-    C_ACC,  # 3: its acceleration there
-    C_T1,  # that sample's time
-    C_E,  # the energy's integral (twice)
-    C_SUP,  # the supply power at the sample before
-    C_TPREV,  # the time of the sample before
-    C_ALIVE,  # 1 while the candidate's pass goes on
-    C_STATUS,  # its status once ended (UNREACHABLE, STOPPED)
-    C_MBZ,  # 2: MB_ZMP's worst value and time
-    C_CF,  # 2: CONTACT_FRICTION's
-    C_CY,  # 2: CONTACT_YAW's
-    C_LIMW,  # 6: the limits' worst values (JOINT_POSITION .. CURRENT)
-    C_LIMT,  # 6: and times
-) = (0, 3, 6, 9, 10, 11, 12, 13, 14, 15, 17, 19, 21, 27)
-N_LANE = 33
 #: Columns of a candidate of the group (``gcand``).
 G_K, G_S, G_Z, G_OM, G_TSS, G_INV = range(6)
 N_GCAND = 6
-if (LANES, N_ROWS, N_GCAND, N_LANE) != (
+if (LANES, N_ROWS, N_GCAND) != (
     physical_layout.LANES,
     physical_layout.LANE_ROWS,
     physical_layout.LANE_GCAND,
-    physical_layout.LANE_STATE,
 ):  # the scratch that score_batch allocates
     raise RuntimeError(
-        f"physical_layout's lane sizes differ from physical_lanes': {(LANES, N_ROWS, N_GCAND, N_LANE)}"
+        f"physical_layout's lane sizes differ from physical_lanes': {(LANES, N_ROWS, N_GCAND)}"
     )
 
 
+@nb.njit(**_INLINE)
+def _ls(X, ln, c, k):
+    """Column c + k of the lane's state. (c and k apart: a helper's index argument must be a
+    constant, not a sum, for LLVM to vectorise a loop that calls it.)"""
+    return X[(X_LS + c + k) * LANES + ln]
+
+
+@nb.njit(**_INLINE)
+def _put_ls(X, ln, c, k, v):
+    X[(X_LS + c + k) * LANES + ln] = v
+
+
+@nb.njit(**_INLINE)
+def _judge(X, ln, cw, ct, k, v, t):
+    """The state's (worst, time) at columns (cw + k, ct + k) after a sample of value v at
+    t: physical_common._better as selects."""
+    w = _ls(X, ln, cw, k)
+    when = _ls(X, ln, ct, k)
+    keep = math.isnan(w) or not (math.isnan(v) or v > w)
+    _put_ls(X, ln, cw, k, w if keep else v)
+    _put_ls(X, ln, ct, k, when if keep else t)
+
+
+@nb.njit(**_INLINE)
+def _contact_ratio(X, ln, leg):
+    """|f_xy| / f_z of leg ``leg``'s ground wrench (physical._score_all's): inf where
+    f_z <= 0 carries a force, 0 where there is none."""
+    w = X_WR + leg * 6
+    fx = X[(w) * LANES + ln]
+    fy = X[(w + 1) * LANES + ln]
+    fz = X[(w + 2) * LANES + ln]
+    fxy = math.sqrt(fx * fx + fy * fy)
+    r = fxy / fz if fz > 0.0 else np.inf
+    return r if (fz != 0.0 or fxy != 0.0) else 0.0
+
+
+@nb.njit(**_INLINE)
+def _judge_lane(X, ln, n, stop, may_stop, regen, eps, first):
+    """A lane's constraints, its end where one passed its threshold (may_stop) and its
+    energy (physical._score_all's, from "Constraints on the multibody wrenches"). n and
+    stop: the judged kinds (MB_ZMP, CONTACT_FRICTION, CONTACT_YAW, then JOINT_POSITION ..
+    CURRENT) and their thresholds, in that order. Every lane runs it, without a branch (a
+    kind not judged gives -inf, which leaves its worst value at -inf); only the state of a
+    lane still alive is read afterwards."""
+    t = X[(X_T) * LANES + ln]
+    n_mbz, n_cf, n_cy, n0, n1, n2, n3, n4, n5 = n
+    ninf = -np.inf
+    # (no load under a condition, nor after a short-circuit `or`: LLVM would not vectorise)
+    zd = X[(X_ZD) * LANES + ln]
+    _judge(X, ln, C_MBZ, C_MBZ_T, 0, zd if n_mbz else ninf, t)
+    ratio = max(max(ninf, _contact_ratio(X, ln, 0)), _contact_ratio(X, ln, 1))
+    _judge(X, ln, C_CF, C_CF_T, 0, ratio if n_cf else ninf, t)
+    yaw = max(abs(X[(X_WR + 5) * LANES + ln]), abs(X[(X_WR + 11) * LANES + ln]))
+    _judge(X, ln, C_CY, C_CY_T, 0, yaw if n_cy else ninf, t)
+    u0 = X[(X_UPOS) * LANES + ln]
+    u1 = X[(X_DRV + 2) * LANES + ln]
+    u2 = X[(X_DRV + 3) * LANES + ln]
+    u3 = X[(X_DRV + 4) * LANES + ln]
+    u4 = X[(X_DRV + 5) * LANES + ln]
+    u5 = X[(X_DRV + 6) * LANES + ln]
+    _judge(X, ln, C_LIMW, C_LIMT, 0, u0 if n0 else ninf, t)
+    _judge(X, ln, C_LIMW, C_LIMT, 1, u1 if n1 else ninf, t)
+    _judge(X, ln, C_LIMW, C_LIMT, 2, u2 if n2 else ninf, t)
+    _judge(X, ln, C_LIMW, C_LIMT, 3, u3 if n3 else ninf, t)
+    _judge(X, ln, C_LIMW, C_LIMT, 4, u4 if n4 else ninf, t)
+    _judge(X, ln, C_LIMW, C_LIMT, 5, u5 if n5 else ninf, t)
+    s_mbz, s_cf, s_cy, s0, s1, s2, s3, s4, s5 = stop
+    stopped = (
+        (_ls(X, ln, C_MBZ, 0) > s_mbz) | (_ls(X, ln, C_CF, 0) > s_cf) | (_ls(X, ln, C_CY, 0) > s_cy)
+    )
+    stopped |= (_ls(X, ln, C_LIMW, 0) > s0) | (_ls(X, ln, C_LIMW, 1) > s1)
+    stopped |= (_ls(X, ln, C_LIMW, 2) > s2) | (_ls(X, ln, C_LIMW, 3) > s3)
+    stopped |= (_ls(X, ln, C_LIMW, 4) > s4) | (_ls(X, ln, C_LIMW, 5) > s5)
+    status = _ls(X, ln, C_STATUS, 0)
+    alive = _ls(X, ln, C_ALIVE, 0)
+    ends = may_stop and stopped and alive > 0.0
+    _put_ls(X, ln, C_STATUS, 0, STOPPED if ends else status)
+    _put_ls(X, ln, C_ALIVE, 0, 0.0 if ends else alive)
+    p_bus = X[(X_DRV) * LANES + ln]
+    p_clip = X[(X_DRV + 1) * LANES + ln]
+    sup = max(p_bus, 0.0) + eps * min(p_bus, 0.0) if regen else p_clip
+    e = _ls(X, ln, C_E, 0)
+    e_next = e + (t - _ls(X, ln, C_TPREV, 0)) * (sup + _ls(X, ln, C_SUP, 0))
+    _put_ls(X, ln, C_E, 0, e if first else e_next)
+    _put_ls(X, ln, C_SUP, 0, sup)
+    _put_ls(X, ln, C_TPREV, 0, t)
+    _put_ls(X, ln, C_OFF, 0, X[(X_PT) * LANES + ln] - X[(X_CP) * LANES + ln])
+    _put_ls(X, ln, C_OFF, 1, X[(X_PT + 1) * LANES + ln] - X[(X_CP + 1) * LANES + ln])
+    _put_ls(X, ln, C_OFF, 2, X[(X_PT + 2) * LANES + ln] - X[(X_CP + 2) * LANES + ln])
+    _put_ls(X, ln, C_RATE, 0, X[(X_TRK) * LANES + ln] - X[(X_ST + 2) * LANES + ln])
+    _put_ls(X, ln, C_RATE, 1, X[(X_TRK + 1) * LANES + ln] - X[(X_ST + 3) * LANES + ln])
+    _put_ls(X, ln, C_RATE, 2, X[(X_TRK + 2) * LANES + ln])
+    _put_ls(X, ln, C_ACC, 0, X[(X_TRK + 3) * LANES + ln] - X[(X_ST + 4) * LANES + ln])
+    _put_ls(X, ln, C_ACC, 1, X[(X_TRK + 4) * LANES + ln] - X[(X_ST + 5) * LANES + ln])
+    _put_ls(X, ln, C_ACC, 2, X[(X_TRK + 5) * LANES + ln])
+    _put_ls(X, ln, C_T1, 0, t)
+
+
 @nb.njit(**_JIT)
-def body(X, L, gtab, gts, gss, gcand, lane, st, sw, cols, need, stop, may_stop, regen, n, out):
+def judge(X, L, n, stop, may_stop, regen, eps, first):
+    """:func:`_judge_lane` in every lane."""
+    for ln in range(L):
+        _judge_lane(X, ln, n, stop, may_stop, regen, eps, first)
+
+
+@nb.njit(**_JIT)
+def body(X, L, gtab, gts, gss, gcand, st, sw, cols, need, stop, may_stop, regen, n, out):
     """The whole-body pass of L <= LANES candidates (physical._score_all's, from "The whole
     body, sample by sample" to its outputs into their rows of out): X with its parameter rows
     filled (:func:`fill_params`); per candidate its segment table gtab (LANES, 9, N_SEG),
-    sample times gts and segments gss (LANES, n) and gcand (LANES, N_GCAND); lane (LANES,
-    N_LANE), st (8,), sw (6,): scratch."""
+    sample times gts and segments gss (LANES, n) and gcand (LANES, N_GCAND); st (8,), sw
+    (6,): scratch."""
     W = X[(P_SCAL + S_W) * LANES + 0]
     C = X[(P_SCAL + S_C) * LANES + 0]
     grav = X[(P_SCAL + S_G) * LANES + 0]
@@ -1370,16 +1478,39 @@ def body(X, L, gtab, gts, gss, gcand, lane, st, sw, cols, need, stop, may_stop, 
     eps = X[(P_SCAL + S_EPS) * LANES + 0]
     hx_azr = X[(P_SCAL + S_HX) * LANES + 0]
     hy_azr = X[(P_SCAL + S_HY) * LANES + 0]
+    # The judged kinds and their thresholds, as judge takes them.
+    judged = (
+        need[MB_ZMP],
+        need[CONTACT_FRICTION],
+        need[CONTACT_YAW],
+        need[JOINT_POSITION],
+        need[JOINT_POSITION + 1],
+        need[JOINT_POSITION + 2],
+        need[JOINT_POSITION + 3],
+        need[JOINT_POSITION + 4],
+        need[JOINT_POSITION + 5],
+    )
+    limits = (
+        stop[MB_ZMP],
+        stop[CONTACT_FRICTION],
+        stop[CONTACT_YAW],
+        stop[JOINT_POSITION],
+        stop[JOINT_POSITION + 1],
+        stop[JOINT_POSITION + 2],
+        stop[JOINT_POSITION + 3],
+        stop[JOINT_POSITION + 4],
+        stop[JOINT_POSITION + 5],
+    )
     for g in range(L):
         for c in range(N_LANE):
-            lane[g, c] = 0.0
+            _put_ls(X, g, c, 0, 0.0)
         for a in range(3):
-            lane[g, C_OFF + a] = -X[(P_SCAL + S_REF_COM + a) * LANES + 0]
-        lane[g, C_ALIVE] = 1.0
+            _put_ls(X, g, C_OFF, a, -X[(P_SCAL + S_REF_COM + a) * LANES + 0])
+        _put_ls(X, g, C_ALIVE, 0, 1.0)
         for c in range(3):
-            lane[g, C_MBZ + 2 * c] = -np.inf
+            _put_ls(X, g, C_MBZ, 2 * c, -np.inf)
         for c in range(6):
-            lane[g, C_LIMW + c] = -np.inf
+            _put_ls(X, g, C_LIMW, c, -np.inf)
         for c in range(12):
             X[(X_ISQ + c) * LANES + g] = 0.0
             X[(X_IPR + c) * LANES + g] = 0.0
@@ -1409,22 +1540,23 @@ def body(X, L, gtab, gts, gss, gcand, lane, st, sw, cols, need, stop, may_stop, 
             X[(X_VS + 5) * LANES + g] = sw[3]
             X[(X_AS + 3) * LANES + g] = sw[4]
             X[(X_AS + 5) * LANES + g] = sw[5]
-            dt = t - lane[g, C_T1] if i > 0 else 0.0
+            dt = t - _ls(X, g, C_T1, 0) if i > 0 else 0.0
             for a in range(3):
                 X[(X_PT + a) * LANES + g] = (
                     X[(X_CP + a) * LANES + g]
-                    + lane[g, C_OFF + a]
-                    + dt * (lane[g, C_RATE + a] + 0.5 * dt * lane[g, C_ACC + a])
+                    + _ls(X, g, C_OFF, a)
+                    + dt * (_ls(X, g, C_RATE, a) + 0.5 * dt * _ls(X, g, C_ACC, a))
                 )
-            X[(X_ACT) * LANES + g] = lane[g, C_ALIVE]
+            X[(X_ACT) * LANES + g] = _ls(X, g, C_ALIVE, 0)
             share = 1.0
             if ph == 0:
                 share = 0.5 + (st[0] + 0.5 * s) * gcand[g, G_INV]
             elif ph == 2:
                 share = 0.5 + (0.5 * s - st[0]) * gcand[g, G_INV]
             X[(X_SHARE) * LANES + g] = share
-            X[(X_DT) * LANES + g] = t - lane[g, C_TPREV]
+            X[(X_DT) * LANES + g] = t - _ls(X, g, C_TPREV, 0)
             X[(X_I0) * LANES + g] = 1.0 if i > 0 else 0.0
+            X[(X_T) * LANES + g] = t
         # The placement: Newton in every lane until each has converged or failed.
         for it in range(_COM_MAX_ITER + 1):
             evaluate(X, L)
@@ -1444,104 +1576,48 @@ def body(X, L, gtab, gts, gss, gcand, lane, st, sw, cols, need, stop, may_stop, 
                     continue
                 X[(X_ACT) * LANES + g] = 0.0
                 if failed:
-                    lane[g, C_ALIVE] = 0.0
-                    lane[g, C_STATUS] = UNREACHABLE
+                    _put_ls(X, g, C_ALIVE, 0, 0.0)
+                    _put_ls(X, g, C_STATUS, 0, UNREACHABLE)
             if not more:
                 break
             step(X, L)
-        # The motion, wrenches, torques and drives; the joint angles' limits.
+        # The motion, wrenches, torques and drives; the joint angles' limits; the ZMP's
+        # distance (per lane: a call); the constraints, the energy.
         motion(X, L)
         if need[JOINT_POSITION]:
             positions(X, L)
-        # The constraints, the energy (per lane).
+        if need[MB_ZMP]:
+            for g in range(L):
+                if _ls(X, g, C_ALIVE, 0) > 0.0:
+                    p = -X[(X_FM + 4) * LANES + g] / X[(X_FM + 2) * LANES + g]
+                    q = X[(X_FM + 3) * LANES + g] / X[(X_FM + 2) * LANES + g]
+                    ph = _phase(gss[g, i])
+                    X[(X_ZD) * LANES + g] = _zmp_distance(
+                        p, q, ph, gcand[g, G_S], W, hx_azr, hy_azr
+                    )
+        judge(X, L, judged, limits, may_stop, regen, eps, i == 0)
         alive = False
         for g in range(L):
-            if not lane[g, C_ALIVE] > 0.0:
-                continue
-            t = gts[g, i]
-            ph = _phase(gss[g, i])
-            s = gcand[g, G_S]
-            if need[MB_ZMP]:
-                p = -X[(X_FM + 4) * LANES + g] / X[(X_FM + 2) * LANES + g]
-                q = X[(X_FM + 3) * LANES + g] / X[(X_FM + 2) * LANES + g]
-                d = _zmp_distance(p, q, ph, s, W, hx_azr, hy_azr)
-                lane[g, C_MBZ], lane[g, C_MBZ + 1] = _better(
-                    lane[g, C_MBZ], lane[g, C_MBZ + 1], d, t
-                )
-            if need[CONTACT_FRICTION]:
-                ratio = -np.inf
-                for leg in range(2):
-                    w = X_WR + leg * 6
-                    fz = X[(w + 2) * LANES + g]
-                    fxy = math.hypot(X[(w) * LANES + g], X[(w + 1) * LANES + g])
-                    if fz != 0.0 or fxy != 0.0:
-                        r_leg = fxy / fz if fz > 0.0 else np.inf
-                    else:
-                        r_leg = 0.0
-                    ratio = max(ratio, r_leg)
-                lane[g, C_CF], lane[g, C_CF + 1] = _better(
-                    lane[g, C_CF], lane[g, C_CF + 1], ratio, t
-                )
-            if need[CONTACT_YAW]:
-                v = max(abs(X[(X_WR + 5) * LANES + g]), abs(X[(X_WR + 11) * LANES + g]))
-                lane[g, C_CY], lane[g, C_CY + 1] = _better(lane[g, C_CY], lane[g, C_CY + 1], v, t)
-            u_pos = X[(X_UPOS) * LANES + g] if need[JOINT_POSITION] else -np.inf
-            stopped = False
-            for c in range(6):
-                if c == 0:
-                    u = u_pos
-                else:
-                    u = X[(X_DRV + c + 1) * LANES + g] if need[JOINT_POSITION + c] else -np.inf
-                lane[g, C_LIMW + c], lane[g, C_LIMT + c] = _better(
-                    lane[g, C_LIMW + c], lane[g, C_LIMT + c], u, t
-                )
-            if may_stop:
-                stopped = lane[g, C_MBZ] > stop[MB_ZMP] or lane[g, C_CF] > stop[CONTACT_FRICTION]
-                stopped = stopped or lane[g, C_CY] > stop[CONTACT_YAW]
-                for c in range(6):
-                    stopped = stopped or lane[g, C_LIMW + c] > stop[JOINT_POSITION + c]
-                if stopped:
-                    lane[g, C_ALIVE] = 0.0
-                    lane[g, C_STATUS] = STOPPED
-                    continue
-            p_bus = X[(X_DRV) * LANES + g]
-            if regen:
-                sup = max(p_bus, 0.0) + eps * min(p_bus, 0.0)
-            else:
-                sup = X[(X_DRV + 1) * LANES + g]
-            if i > 0:
-                lane[g, C_E] += (t - lane[g, C_TPREV]) * (sup + lane[g, C_SUP])
-            lane[g, C_SUP] = sup
-            lane[g, C_TPREV] = t
-            for a in range(3):
-                lane[g, C_OFF + a] = X[(X_PT + a) * LANES + g] - X[(X_CP + a) * LANES + g]
-            lane[g, C_RATE] = X[(X_TRK) * LANES + g] - X[(X_ST + 2) * LANES + g]
-            lane[g, C_RATE + 1] = X[(X_TRK + 1) * LANES + g] - X[(X_ST + 3) * LANES + g]
-            lane[g, C_RATE + 2] = X[(X_TRK + 2) * LANES + g]
-            lane[g, C_ACC] = X[(X_TRK + 3) * LANES + g] - X[(X_ST + 4) * LANES + g]
-            lane[g, C_ACC + 1] = X[(X_TRK + 4) * LANES + g] - X[(X_ST + 5) * LANES + g]
-            lane[g, C_ACC + 2] = X[(X_TRK + 5) * LANES + g]
-            lane[g, C_T1] = t
-            alive = True
+            alive = alive or _ls(X, g, C_ALIVE, 0) > 0.0
         if not alive:
             break
     for g in range(L):
         k = int(gcand[g, G_K])
-        if not lane[g, C_ALIVE] > 0.0:
-            out[k, STATUS] = lane[g, C_STATUS]
+        if not _ls(X, g, C_ALIVE, 0) > 0.0:
+            out[k, STATUS] = _ls(X, g, C_STATUS, 0)
             continue
-        e = lane[g, C_E] * 0.5
+        e = _ls(X, g, C_E, 0) * 0.5
         out[k, ENERGY] = e
         out[k, MSR] = e / (mass * grav * gcand[g, G_S])
-        out[k, WORST + MB_ZMP] = lane[g, C_MBZ]
-        out[k, TIME + MB_ZMP] = lane[g, C_MBZ + 1]
-        out[k, WORST + CONTACT_FRICTION] = lane[g, C_CF]
-        out[k, TIME + CONTACT_FRICTION] = lane[g, C_CF + 1]
-        out[k, WORST + CONTACT_YAW] = lane[g, C_CY]
-        out[k, TIME + CONTACT_YAW] = lane[g, C_CY + 1]
+        out[k, WORST + MB_ZMP] = _ls(X, g, C_MBZ, 0)
+        out[k, TIME + MB_ZMP] = _ls(X, g, C_MBZ, 1)
+        out[k, WORST + CONTACT_FRICTION] = _ls(X, g, C_CF, 0)
+        out[k, TIME + CONTACT_FRICTION] = _ls(X, g, C_CF, 1)
+        out[k, WORST + CONTACT_YAW] = _ls(X, g, C_CY, 0)
+        out[k, TIME + CONTACT_YAW] = _ls(X, g, C_CY, 1)
         for c in range(6):
-            out[k, WORST + JOINT_POSITION + c] = lane[g, C_LIMW + c]
-            out[k, TIME + JOINT_POSITION + c] = lane[g, C_LIMT + c]
+            out[k, WORST + JOINT_POSITION + c] = _ls(X, g, C_LIMW, c)
+            out[k, TIME + JOINT_POSITION + c] = _ls(X, g, C_LIMT, c)
         if need[RMS_CURRENT]:
             dur = gts[g, n - 1] - gts[g, 0]
             u_rms = -np.inf

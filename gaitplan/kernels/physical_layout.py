@@ -81,16 +81,16 @@ _NAMES = [name for name, _, _ in ARGUMENTS]
 _ARG_JP, _ARG_N_SAMPLES = _NAMES.index("jp"), _NAMES.index("n_samples")
 
 
-#: The lanes' pass (physical_lanes): candidates at a time, rows of its array X, columns of
-#: a queued candidate and of a lane's state (physical_lanes checks these at import).
-LANES, LANE_ROWS, LANE_GCAND, LANE_STATE = 4, 1204, 6, 33
+#: The lanes' pass (physical_lanes): candidates at a time, rows of its array X (its lanes'
+#: state among them), columns of a queued candidate (physical_lanes checks these at import).
+LANES, LANE_ROWS, LANE_GCAND = 4, 1239, 6
 
 
 def scratch_sizes(n_samples: int, n_joints: int) -> tuple[int, int]:
     """The floats and the integers of the kernel's scratch (``work``, ``iwork``)."""
     n, nbk = sample_counts(n_samples)
     floats = _WORK_FIXED + 9 * _N_SEG + _N_BOUND + 9 * n + 7 * nbk + (2 + N_JR) * n_joints
-    lanes = LANES * (LANE_ROWS + 9 * _N_SEG + n + LANE_GCAND + LANE_STATE) + 14
+    lanes = LANES * (LANE_ROWS + 9 * _N_SEG + n + LANE_GCAND) + 14
     return floats + lanes, n + nbk + LANES * n
 
 
