@@ -137,8 +137,10 @@ from gaitplan.kernels.physical_common import (
     _atan2,
     _better,
     _cross,
+    _ik_closed,
     _link_sc,
     _phase,
+    _qdd_angles,
     _rxry,
     _state,
     _swing,
@@ -214,24 +216,11 @@ def _ik(d0, d1, d2, L1, L2, signs, sc, H):
     angles theta_1..6 into sc[0], sc[1], (X, Y, c4, d) into sc[2], and H (6, 3), the joint
     speeds per unit ankle velocity relative to the hip (= J^-1[:, :3] of the sole
     Jacobian; the time derivative of the closed form). False where |cos theta_4| > 1."""
-    r2 = d1 * d1 + d2 * d2
-    r = math.sqrt(r2)
-    D2 = d0 * d0 + r2
-    l12 = L1 * L2
-    c4 = (D2 - (L1 * L1 + L2 * L2)) * (1.0 / (2.0 * l12))
+    c4, s4, s2, c2, s3, c3, X, Y, h11, h12, h20, h21, h22, h30, h31, h32 = _ik_closed(
+        d0, d1, d2, L1, L2
+    )
     if not abs(c4) <= 1.0:
         return False
-    s4 = math.sqrt(1.0 - c4 * c4)
-    ir = 1.0 / r
-    c2 = -(d2 * ir)
-    s2 = d1 * ir
-    k1 = c4 * L2 + L1
-    k2 = s4 * L2
-    Y = -(d0 * k1 + r * k2)
-    X = r * k1 - d0 * k2
-    iD2 = 1.0 / D2
-    s3 = Y * iD2
-    c3 = X * iD2
     sc[0, 0] = 0.0
     sc[1, 0] = 1.0
     sc[0, 1] = s2
@@ -250,21 +239,16 @@ def _ik(d0, d1, d2, L1, L2, signs, sc, H):
     sc[2, 3] = d0
     sc[2, 4] = d1
     sc[2, 5] = d2
-    # theta2' = (d1 v2 - d2 v1) / r2; theta4' = -(d . v) / (L1 L2 s4);
-    # theta3' = (d0 r' - r v0 - N theta4') / D2 with r' = (d1 v1 + d2 v2) / r, N = L2^2 + L1 L2 c4
-    h4 = -1.0 / (l12 * s4)
-    N = L2 * L2 + l12 * c4
     H[0, 0] = H[0, 1] = H[0, 2] = 0.0
     H[1, 0] = 0.0
-    ir2 = ir * ir
-    H[1, 1] = -d2 * ir2
-    H[1, 2] = d1 * ir2
-    H[3, 0] = h4 * d0
-    H[3, 1] = h4 * d1
-    H[3, 2] = h4 * d2
-    H[2, 0] = (-r - N * H[3, 0]) * iD2
-    H[2, 1] = (d0 * d1 * ir - N * H[3, 1]) * iD2
-    H[2, 2] = (d0 * d2 * ir - N * H[3, 2]) * iD2
+    H[1, 1] = h11
+    H[1, 2] = h12
+    H[3, 0] = h30
+    H[3, 1] = h31
+    H[3, 2] = h32
+    H[2, 0] = h20
+    H[2, 1] = h21
+    H[2, 2] = h22
     for a in range(3):
         H[4, a] = -(H[2, a] + H[3, a])
         H[5, a] = -H[1, a]
@@ -280,34 +264,9 @@ def _qdd_closed(sc, v0, v1, v2, a0, a1, a2, L1, L2, signs, qdd):
     """Joint accelerations (6,) of the closed form for the ankle's velocity v and
     acceleration a relative to the hip (dynamics.closed_form_qdd), d from sc[2, 3:] and
     cos, sin theta_4 from sc[:, 3] (the IK's). The divisors' reciprocals are taken once."""
-    dx = sc[2, 3]
-    dy = sc[2, 4]
-    dz = sc[2, 5]
-    r2 = dy * dy + dz * dz
-    r = math.sqrt(r2)
-    D2 = r2 + dx * dx
-    l12 = L1 * L2
-    ir = 1.0 / r
-    ir2 = ir * ir
-    iD2 = 1.0 / D2
-    il12 = 1.0 / l12
-    c4 = sc[1, 3]
-    is4 = 1.0 / sc[0, 3]
-    th2d = (dy * v2 - dz * v1) * ir2
-    rd = (dy * v1 + dz * v2) * ir
-    th2dd = (dy * a2 - dz * a1) * ir2 - 2.0 * th2d * rd * ir
-    rdd = (v1 * v1 + v2 * v2 + dy * a1 + dz * a2 - rd * rd) * ir
-    D2d = 2.0 * (dx * v0 + r * rd)
-    c4d = 0.5 * D2d * il12
-    c4dd = (v0 * v0 + v1 * v1 + v2 * v2 + dx * a0 + dy * a1 + dz * a2) * il12
-    th4d = -c4d * is4
-    th4dd = -(c4dd + c4 * th4d * th4d) * is4
-    psid = (dx * rd - r * v0) * iD2
-    psidd = (dx * rdd - r * a0 - psid * D2d) * iD2
-    N = L2 * L2 + l12 * c4
-    phid = N * th4d * iD2
-    phidd = (l12 * c4d * th4d + N * th4dd - phid * D2d) * iD2
-    th3dd = psidd - phidd
+    th2dd, th3dd, th4dd = _qdd_angles(
+        sc[2, 3], sc[2, 4], sc[2, 5], sc[1, 3], sc[0, 3], v0, v1, v2, a0, a1, a2, L1, L2
+    )
     qdd[0] = 0.0
     qdd[1] = signs[1] * th2dd
     qdd[2] = signs[2] * th3dd

@@ -134,6 +134,77 @@ def _link_sc(i, s2, c2, s3, c3, s34, c34):
     return sx, cx, sb, cb
 
 
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _ik_closed(d0, d1, d2, L1, L2):
+    """The closed-form IK (robot/kinematics.py) of d = ankle - hip that both passes compute
+    (physical._ik, physical_lanes._ik): (c4, s4, s2, c2, s3, c3, X, Y) and the rows 1-3 of H,
+    the joint speeds per unit ankle velocity relative to the hip, before the joints' signs:
+    (h11, h12, h20, h21, h22, h30, h31, h32) (h10 = 0). s4 and what follows it are NaN
+    where |c4| > 1 (the leg cannot reach)."""
+    r2 = d1 * d1 + d2 * d2
+    r = math.sqrt(r2)
+    D2 = d0 * d0 + r2
+    l12 = L1 * L2
+    c4 = (D2 - (L1 * L1 + L2 * L2)) * (1.0 / (2.0 * l12))
+    s4 = math.sqrt(1.0 - c4 * c4)
+    ir = 1.0 / r
+    c2 = -(d2 * ir)
+    s2 = d1 * ir
+    k1 = c4 * L2 + L1
+    k2 = s4 * L2
+    Y = -(d0 * k1 + r * k2)
+    X = r * k1 - d0 * k2
+    iD2 = 1.0 / D2
+    s3 = Y * iD2
+    c3 = X * iD2
+    # theta2' = (d1 v2 - d2 v1) / r2; theta4' = -(d . v) / (L1 L2 s4);
+    # theta3' = (d0 r' - r v0 - N theta4') / D2 with r' = (d1 v1 + d2 v2) / r, N = L2^2 + L1 L2 c4
+    h4 = -1.0 / (l12 * s4)
+    N = L2 * L2 + l12 * c4
+    ir2 = ir * ir
+    h11 = -d2 * ir2
+    h12 = d1 * ir2
+    h30 = h4 * d0
+    h31 = h4 * d1
+    h32 = h4 * d2
+    h20 = (-r - N * h30) * iD2
+    h21 = (d0 * d1 * ir - N * h31) * iD2
+    h22 = (d0 * d2 * ir - N * h32) * iD2
+    return c4, s4, s2, c2, s3, c3, X, Y, h11, h12, h20, h21, h22, h30, h31, h32
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _qdd_angles(dx, dy, dz, c4, s4, v0, v1, v2, a0, a1, a2, L1, L2):
+    """The canonical angles' accelerations (theta2'', theta3'', theta4'') of the closed form
+    for the ankle's velocity v and acceleration a relative to the hip
+    (dynamics.closed_form_qdd; physical._qdd_closed, physical_lanes._qdd_closed), d = ankle -
+    hip and cos, sin theta_4 from the IK. The divisors' reciprocals are taken once."""
+    r2 = dy * dy + dz * dz
+    r = math.sqrt(r2)
+    D2 = r2 + dx * dx
+    l12 = L1 * L2
+    ir = 1.0 / r
+    ir2 = ir * ir
+    iD2 = 1.0 / D2
+    il12 = 1.0 / l12
+    is4 = 1.0 / s4
+    th2d = (dy * v2 - dz * v1) * ir2
+    rd = (dy * v1 + dz * v2) * ir
+    th2dd = (dy * a2 - dz * a1) * ir2 - 2.0 * th2d * rd * ir
+    rdd = (v1 * v1 + v2 * v2 + dy * a1 + dz * a2 - rd * rd) * ir
+    D2d = 2.0 * (dx * v0 + r * rd)
+    c4d = 0.5 * D2d * il12
+    c4dd = (v0 * v0 + v1 * v1 + v2 * v2 + dx * a0 + dy * a1 + dz * a2) * il12
+    th4d = -c4d * is4
+    th4dd = -(c4dd + c4 * th4d * th4d) * is4
+    psid = (dx * rd - r * v0) * iD2
+    psidd = (dx * rdd - r * a0 - psid * D2d) * iD2
+    N = L2 * L2 + l12 * c4
+    phid = N * th4d * iD2
+    phidd = (l12 * c4d * th4d + N * th4dd - phid * D2d) * iD2
+    return th2dd, psidd - phidd, th4dd
+
+
 #: Cephes' atan on |u| <= 0.66: atan(u) = u + u z P(z) / Q(z), z = u^2 (Q monic).
 _ATAN_P = (
     -8.750608600031904122785e-1,

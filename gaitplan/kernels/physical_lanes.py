@@ -81,8 +81,10 @@ from gaitplan.kernels.physical_common import (
     _acos,
     _atan2,
     _cross,
+    _ik_closed,
     _link_sc,
     _phase,
+    _qdd_angles,
     _rxry,
     _state,
     _swing,
@@ -259,25 +261,10 @@ def _ik(X, ln, leg):
         + X[(b + L_CF_ANKLE + 2) * LANES + ln]
         - (X[(X_PT + 2) * LANES + ln] + X[(b + L_CF_HIP + 2) * LANES + ln])
     )
-    L1 = X[(b + L_L1) * LANES + ln]
-    L2 = X[(b + L_L2) * LANES + ln]
-    r2 = d1 * d1 + d2 * d2
-    r = math.sqrt(r2)
-    D2 = d0 * d0 + r2
-    l12 = L1 * L2
-    c4 = (D2 - (L1 * L1 + L2 * L2)) * (1.0 / (2.0 * l12))
+    c4, s4, s2, c2, s3, c3, Xq, Y, h11, h12, h20, h21, h22, h30, h31, h32 = _ik_closed(
+        d0, d1, d2, X[(b + L_L1) * LANES + ln], X[(b + L_L2) * LANES + ln]
+    )
     bad = not abs(c4) <= 1.0
-    s4 = math.sqrt(1.0 - c4 * c4)
-    ir = 1.0 / r
-    c2 = -(d2 * ir)
-    s2 = d1 * ir
-    k1 = c4 * L2 + L1
-    k2 = s4 * L2
-    Y = -(d0 * k1 + r * k2)
-    Xq = r * k1 - d0 * k2
-    iD2 = 1.0 / D2
-    s3 = Y * iD2
-    c3 = Xq * iD2
     sc = X_SC + leg * 18
     X[(sc + 0) * LANES + ln] = 0.0
     X[(sc + 6) * LANES + ln] = 1.0
@@ -297,17 +284,6 @@ def _ik(X, ln, leg):
     X[(sc + 15) * LANES + ln] = d0
     X[(sc + 16) * LANES + ln] = d1
     X[(sc + 17) * LANES + ln] = d2
-    h4 = -1.0 / (l12 * s4)
-    N = L2 * L2 + l12 * c4
-    ir2 = ir * ir
-    h11 = -d2 * ir2
-    h12 = d1 * ir2
-    h30 = h4 * d0
-    h31 = h4 * d1
-    h32 = h4 * d2
-    h20 = (-r - N * h30) * iD2
-    h21 = (d0 * d1 * ir - N * h31) * iD2
-    h22 = (d0 * d2 * ir - N * h32) * iD2
     sg = b + L_SIGNS
     _put_h(X, ln, leg, 0, 0.0, 0.0, 0.0, X[(sg) * LANES + ln])
     _put_h(X, ln, leg, 1, 0.0, h11, h12, X[(sg + 1) * LANES + ln])
@@ -716,37 +692,22 @@ def _qdd_closed(X, ln, leg, vt0, vt1, vt2):
     a1 = X[(acs + 1) * LANES + ln]
     a2 = X[(acs + 2) * LANES + ln]
     b = P_LEGF + leg * N_LEGF
-    L1 = X[(b + L_L1) * LANES + ln]
-    L2 = X[(b + L_L2) * LANES + ln]
     sc = X_SC + leg * 18
-    dx = X[(sc + 15) * LANES + ln]
-    dy = X[(sc + 16) * LANES + ln]
-    dz = X[(sc + 17) * LANES + ln]
-    r2 = dy * dy + dz * dz
-    r = math.sqrt(r2)
-    D2 = r2 + dx * dx
-    l12 = L1 * L2
-    ir = 1.0 / r
-    ir2 = ir * ir
-    iD2 = 1.0 / D2
-    il12 = 1.0 / l12
-    c4 = X[(sc + 9) * LANES + ln]
-    is4 = 1.0 / X[(sc + 3) * LANES + ln]
-    th2d = (dy * v2 - dz * v1) * ir2
-    rd = (dy * v1 + dz * v2) * ir
-    th2dd = (dy * a2 - dz * a1) * ir2 - 2.0 * th2d * rd * ir
-    rdd = (v1 * v1 + v2 * v2 + dy * a1 + dz * a2 - rd * rd) * ir
-    D2d = 2.0 * (dx * v0 + r * rd)
-    c4d = 0.5 * D2d * il12
-    c4dd = (v0 * v0 + v1 * v1 + v2 * v2 + dx * a0 + dy * a1 + dz * a2) * il12
-    th4d = -c4d * is4
-    th4dd = -(c4dd + c4 * th4d * th4d) * is4
-    psid = (dx * rd - r * v0) * iD2
-    psidd = (dx * rdd - r * a0 - psid * D2d) * iD2
-    N = L2 * L2 + l12 * c4
-    phid = N * th4d * iD2
-    phidd = (l12 * c4d * th4d + N * th4dd - phid * D2d) * iD2
-    th3dd = psidd - phidd
+    th2dd, th3dd, th4dd = _qdd_angles(
+        X[(sc + 15) * LANES + ln],
+        X[(sc + 16) * LANES + ln],
+        X[(sc + 17) * LANES + ln],
+        X[(sc + 9) * LANES + ln],
+        X[(sc + 3) * LANES + ln],
+        v0,
+        v1,
+        v2,
+        a0,
+        a1,
+        a2,
+        X[(b + L_L1) * LANES + ln],
+        X[(b + L_L2) * LANES + ln],
+    )
     sg = b + L_SIGNS
     q = X_QDD + leg * 6
     X[(q) * LANES + ln] = 0.0
