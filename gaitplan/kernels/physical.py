@@ -133,11 +133,11 @@ from gaitplan.kernels.physical_common import (
     S_UPPER_COM,
     S_UPPER_MASS,
     S_W,
-    _acos,
-    _atan2,
     _better,
+    _contact_ratio,
     _cross,
     _ik_closed,
+    _leg_angles,
     _link_sc,
     _phase,
     _qdd_angles,
@@ -1384,14 +1384,7 @@ def _score_all(
             if need[CONTACT_FRICTION]:
                 ratio = -np.inf
                 for leg in range(2):
-                    fz = wrench[leg, 2]
-                    fx = wrench[leg, 0]
-                    fy = wrench[leg, 1]
-                    fxy = math.sqrt(fx * fx + fy * fy)
-                    if fz != 0.0 or fxy != 0.0:
-                        r_leg = fxy / fz if fz > 0.0 else np.inf
-                    else:
-                        r_leg = 0.0
+                    r_leg = _contact_ratio(wrench[leg, 0], wrench[leg, 1], wrench[leg, 2])
                     ratio = max(ratio, r_leg)
                 cf_w, cf_t = _better(cf_w, cf_t, ratio, t)
             if need[CONTACT_YAW]:
@@ -1401,9 +1394,7 @@ def _score_all(
                     X = sc[leg, 2, 0]
                     Y = sc[leg, 2, 1]
                     c4 = sc[leg, 2, 2]
-                    th2 = _atan2(sc[leg, 0, 1], sc[leg, 1, 1])
-                    th3 = _atan2(Y, X)
-                    th4 = _acos(c4)
+                    th2, th3, th4 = _leg_angles(sc[leg, 0, 1], sc[leg, 1, 1], Y, X, c4)
                     sg_ = legf[leg, L_SIGNS : L_SIGNS + 6]
                     qang[leg, 0] = 0.0
                     qang[leg, 1] = sg_[1] * th2

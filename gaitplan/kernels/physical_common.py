@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
 
 from gaitplan.kernels import aot, paper
 from gaitplan.kernels.physical_layout import N_JR
@@ -102,12 +103,19 @@ def _zmp_distance(p, q, ph, S, W, hx, hy):
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _better(worst, when, v, t):
     """(worst, time) after a sample of value v at t: np.argmax's first maximum, NaN first.
-    Inlined, as the per-sample helpers below: it runs for every judged kind at every sample."""
-    if math.isnan(worst):
-        return worst, when
-    if math.isnan(v) or v > worst:
-        return v, t
-    return worst, when
+    Inlined, as the per-sample helpers below: it runs for every judged kind at every sample.
+    Selects, no branch: the lanes' pass calls it in a loop LLVM vectorises."""
+    keep = math.isnan(worst) or not (math.isnan(v) or v > worst)
+    return (worst if keep else v), (when if keep else t)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _contact_ratio(fx, fy, fz):
+    """|f_xy| / f_z of a sole's ground force (CONTACT_FRICTION): inf where f_z <= 0 carries
+    a force, 0 where there is none. Selects, no branch (as :func:`_better`)."""
+    fxy = math.sqrt(fx * fx + fy * fy)
+    r = fxy / fz if fz > 0.0 else np.inf
+    return r if (fz != 0.0 or fxy != 0.0) else 0.0
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -257,6 +265,12 @@ def _acos(c):
     """acos(c) within 2 ulp of libm's on [-1, 1] (NaN outside) as :func:`_atan2` of
     (sqrt((1 - c)(1 + c)), c): 1 - c and 1 + c are exact near the ends."""
     return _atan2(math.sqrt((1.0 - c) * (1.0 + c)), c)
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _leg_angles(s2, c2, Y, X, c4):
+    """The canonical angles theta2, theta3, theta4 from the IK's (s2, c2), (Y, X) and c4."""
+    return _atan2(s2, c2), _atan2(Y, X), _acos(c4)
 
 
 # numba keys each function's disk cache by this file alone (aot.key_jit_cache).

@@ -78,10 +78,11 @@ from gaitplan.kernels.physical_common import (
     S_UPPER_COM,
     S_UPPER_MASS,
     S_W,
-    _acos,
-    _atan2,
+    _better,
+    _contact_ratio,
     _cross,
     _ik_closed,
+    _leg_angles,
     _link_sc,
     _phase,
     _qdd_angles,
@@ -1277,9 +1278,13 @@ def _pos_joint(X, ln, leg, j, qa, u):
 def _pos_leg(X, ln, leg, u):
     """A leg's joint angles (physical._score_all's, from the sc rows) into u."""
     sc = X_SC + leg * 18
-    th2 = _atan2(X[(sc + 1) * LANES + ln], X[(sc + 7) * LANES + ln])
-    th3 = _atan2(X[(sc + 13) * LANES + ln], X[(sc + 12) * LANES + ln])
-    th4 = _acos(X[(sc + 14) * LANES + ln])
+    th2, th3, th4 = _leg_angles(
+        X[(sc + 1) * LANES + ln],
+        X[(sc + 7) * LANES + ln],
+        X[(sc + 13) * LANES + ln],
+        X[(sc + 12) * LANES + ln],
+        X[(sc + 14) * LANES + ln],
+    )
     sg = P_LEGF + leg * N_LEGF + L_SIGNS
     u = _pos_joint(X, ln, leg, 0, 0.0, u)
     u = _pos_joint(X, ln, leg, 1, X[(sg + 1) * LANES + ln] * th2, u)
@@ -1335,25 +1340,17 @@ def _put_ls(X, ln, c, k, v):
 @nb.njit(**_INLINE)
 def _judge(X, ln, cw, ct, k, v, t):
     """The state's (worst, time) at columns (cw + k, ct + k) after a sample of value v at
-    t: physical_common._better as selects."""
-    w = _ls(X, ln, cw, k)
-    when = _ls(X, ln, ct, k)
-    keep = math.isnan(w) or not (math.isnan(v) or v > w)
-    _put_ls(X, ln, cw, k, w if keep else v)
-    _put_ls(X, ln, ct, k, when if keep else t)
+    t (physical_common._better)."""
+    w, when = _better(_ls(X, ln, cw, k), _ls(X, ln, ct, k), v, t)
+    _put_ls(X, ln, cw, k, w)
+    _put_ls(X, ln, ct, k, when)
 
 
 @nb.njit(**_INLINE)
-def _contact_ratio(X, ln, leg):
-    """|f_xy| / f_z of leg ``leg``'s ground wrench (physical._score_all's): inf where
-    f_z <= 0 carries a force, 0 where there is none."""
+def _leg_contact_ratio(X, ln, leg):
+    """physical_common._contact_ratio of leg ``leg``'s ground wrench."""
     w = X_WR + leg * 6
-    fx = X[(w) * LANES + ln]
-    fy = X[(w + 1) * LANES + ln]
-    fz = X[(w + 2) * LANES + ln]
-    fxy = math.sqrt(fx * fx + fy * fy)
-    r = fxy / fz if fz > 0.0 else np.inf
-    return r if (fz != 0.0 or fxy != 0.0) else 0.0
+    return _contact_ratio(X[(w) * LANES + ln], X[(w + 1) * LANES + ln], X[(w + 2) * LANES + ln])
 
 
 @nb.njit(**_INLINE)
@@ -1370,7 +1367,7 @@ def _judge_lane(X, ln, n, stop, may_stop, regen, eps, first):
     # (no load under a condition, nor after a short-circuit `or`: LLVM would not vectorise)
     zd = X[(X_ZD) * LANES + ln]
     _judge(X, ln, C_MBZ, C_MBZ_T, 0, zd if n_mbz else ninf, t)
-    ratio = max(max(ninf, _contact_ratio(X, ln, 0)), _contact_ratio(X, ln, 1))
+    ratio = max(max(ninf, _leg_contact_ratio(X, ln, 0)), _leg_contact_ratio(X, ln, 1))
     _judge(X, ln, C_CF, C_CF_T, 0, ratio if n_cf else ninf, t)
     yaw = max(abs(X[(X_WR + 5) * LANES + ln]), abs(X[(X_WR + 11) * LANES + ln]))
     _judge(X, ln, C_CY, C_CY_T, 0, yaw if n_cy else ninf, t)
